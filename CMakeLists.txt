@@ -1,0 +1,41 @@
+cmake_minimum_required(VERSION 3.25)
+project(unthrottle VERSION 0.1.0 LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+# -march=native: Eigen's AVX-512 kernels are the reason the fast paths exist; the
+# binaries are built on the machine that runs them (deploy/setup.sh).
+option(UNTHROTTLE_NATIVE "Build for the host CPU (-march=native)" ON)
+if(UNTHROTTLE_NATIVE)
+  add_compile_options(-march=native)
+endif()
+add_compile_options(-Wall -Wextra -Wno-unused-parameter)
+
+find_package(Threads REQUIRED)
+find_package(Protobuf REQUIRED)
+find_package(CycloneDDS REQUIRED)
+find_package(Eigen3 REQUIRED NO_MODULE)
+find_package(CLI11 REQUIRED)
+find_package(Torch REQUIRED)
+find_package(GTest REQUIRED)
+
+# Where every executable lands, so the launcher finds the role binaries beside itself.
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+
+include_directories(${CMAKE_SOURCE_DIR})
+
+enable_testing()
+
+# Dependencies point one way: proto, common  <-  actors, replay, learner  <-  deploy, tools.
+add_subdirectory(proto)
+add_subdirectory(common)
+add_subdirectory(actors)
+add_subdirectory(replay)
+add_subdirectory(learner)
+add_subdirectory(deploy)
+add_subdirectory(tools)
+add_subdirectory(tests)

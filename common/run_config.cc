@@ -1,0 +1,243 @@
+#include "common/run_config.h"
+
+#include <google/protobuf/descriptor.h>
+#include <google/protobuf/io/tokenizer.h>
+#include <google/protobuf/text_format.h>
+
+#include <cmath>
+#include <fstream>
+#include <optional>
+#include <sstream>
+
+namespace unthrottle {
+namespace {
+
+using google::protobuf::TextFormat;
+
+class CollectFirstError : public google::protobuf::io::ErrorCollector {
+ public:
+  void AddError(int line, int column, const std::string& message) override {
+    if (!error_) error_ = Located(line, column, message);
+  }
+  void AddWarning(int line, int column, const std::string& message) override {}
+  const std::optional<std::string>& error() const { return error_; }
+
+  // Lines and columns from the tokenizer are zero-based.
+  static std::string Located(int line, int column, const std::string& message) {
+    return std::to_string(line + 1) + ":" + std::to_string(column + 1) + ": " + message;
+  }
+
+ private:
+  std::optional<std::string> error_;
+};
+
+struct FieldProblem {
+  std::string path;     // "sac.batch_size"
+  std::string message;  // "must be positive (got 0)"
+};
+
+// Consistency rules; each names the offending field by its path.
+std::optional<FieldProblem> FindProblem(const config::RunConfig& c) {
+  auto problem = [](std::string path, std::string message) {
+    return std::optional<FieldProblem>(FieldProblem{std::move(path), std::move(message)});
+  };
+  auto num = [](double value) {
+    std::ostringstream out;
+    out << value;
+    return out.str();
+  };
+  if (c.total_steps() <= 0) return problem("total_steps", "must be positive (got " + num(c.total_steps()) + ")");
+  if (c.mode() != "embedded" && c.mode() != "process")
+    return problem("mode", "must be \"embedded\" or \"process\" (got \"" + c.mode() + "\")");
+  const auto& sac = c.sac();
+  for (int size : sac.hidden())
+    if (size <= 0) return problem("sac.hidden", "layer sizes must be positive (got " + num(size) + ")");
+  if (!(sac.learning_rate() > 0)) return problem("sac.learning_rate", "must be positive (got " + num(sac.learning_rate()) + ")");
+  if (!(sac.gamma() >= 0 && sac.gamma() <= 1)) return problem("sac.gamma", "must be in [0, 1] (got " + num(sac.gamma()) + ")");
+  if (!(sac.tau() > 0 && sac.tau() <= 1)) return problem("sac.tau", "must be in (0, 1] (got " + num(sac.tau()) + ")");
+  if (sac.batch_size() <= 0) return problem("sac.batch_size", "must be positive (got " + num(sac.batch_size()) + ")");
+  if (!std::isfinite(sac.initial_log_alpha())) return problem("sac.initial_log_alpha", "must be finite");
+  if (!(sac.a_on() >= 0 && sac.a_on() <= 1)) return problem("sac.a_on", "must be in [0, 1] (got " + num(sac.a_on()) + ")");
+  if (!(sac.delta() >= 0 && sac.delta() <= 1 - sac.a_on()))
+    return problem("sac.delta", "must be in [0, 1 - a_on] (got " + num(sac.delta()) + ")");
+  for (int dim : sac.bypass_dims())
+    if (dim < 0) return problem("sac.bypass_dims", "dimensions must be >= 0 (got " + num(dim) + ")");
+  if (sac.backend() != "torch" && sac.backend() != "eigen")
+    return problem("sac.backend", "must be \"torch\" or \"eigen\" (got \"" + sac.backend() + "\")");
+  if (sac.num_threads() <= 0) return problem("sac.num_threads", "must be positive (got " + num(sac.num_threads()) + ")");
+  if (sac.weights_every() <= 0) return problem("sac.weights_every", "must be positive (got " + num(sac.weights_every()) + ")");
+  if (sac.prefetch() <= 0) return problem("sac.prefetch", "must be positive (got " + num(sac.prefetch()) + ")");
+  if (sac.checkpoint_every() < 0) return problem("sac.checkpoint_every", "must be >= 0");
+  const auto& replay = c.replay();
+  if (replay.capacity() <= 0) return problem("replay.capacity", "must be positive (got " + num(replay.capacity()) + ")");
+  if (replay.learning_starts() < 0) return problem("replay.learning_starts", "must be >= 0");
+  if (!(replay.updates_per_step() > 0 && std::isfinite(replay.updates_per_step())))
+    return problem("replay.updates_per_step", "must be positive (got " + num(replay.updates_per_step()) + ")");
+  if (replay.max_step_lead() <= 0) return problem("replay.max_step_lead", "must be positive (got " + num(replay.max_step_lead()) + ")");
+  if (replay.snapshot_every_s() < 0) return problem("replay.snapshot_every_s", "must be >= 0");
+  const auto& actor = c.actor();
+  if (actor.num_actors() <= 0) return problem("actor.num_actors", "must be positive (got " + num(actor.num_actors()) + ")");
+  if (actor.envs_per_actor() <= 0) return problem("actor.envs_per_actor", "must be positive (got " + num(actor.envs_per_actor()) + ")");
+  if (actor.max_weight_lag() < 0) return problem("actor.max_weight_lag", "must be >= 0");
+  if (actor.flush_transitions() <= 0) return problem("actor.flush_transitions", "must be positive");
+  if (!(actor.flush_ms() >= 0)) return problem("actor.flush_ms", "must be >= 0");
+  if (actor.blame_history() < 0) return problem("actor.blame_history", "must be >= 0");
+  if (c.actor().max_weight_lag() < c.sac().weights_every() - 1)
+    return problem("actor.max_weight_lag", "must be at least sac.weights_every - 1, or actors wait for weights that are never sent");
+  if (c.env().has_obs_dim() && c.env().obs_dim() <= 0) return problem("env.obs_dim", "must be positive");
+  if (c.env().has_act_dim() && c.env().act_dim() <= 0) return problem("env.act_dim", "must be positive");
+  if (c.eval().eval_every() <= 0) return problem("eval.eval_every", "must be positive (got " + num(c.eval().eval_every()) + ")");
+  const std::string& profile = c.dds().profile();
+  if (profile != "loopback" && profile != "multihost" && profile != "secure" && profile != "shm")
+    return problem("dds.profile", "must be loopback, multihost, secure or shm (got \"" + profile + "\")");
+  if (c.dds().domain_id() < 0 || c.dds().domain_id() > 230)
+    return problem("dds.domain_id", "must be in [0, 230]");
+  return std::nullopt;
+}
+
+// Where a field path was written in the parsed text, if it was.
+std::optional<std::pair<int, int>> Locate(const TextFormat::ParseInfoTree& tree,
+                                          const google::protobuf::Descriptor& type,
+                                          const std::string& path) {
+  const TextFormat::ParseInfoTree* node = &tree;
+  const google::protobuf::Descriptor* descriptor = &type;
+  std::istringstream parts(path);
+  std::string part;
+  std::vector<std::string> names;
+  while (std::getline(parts, part, '.')) names.push_back(part);
+  for (size_t i = 0; i < names.size(); ++i) {
+    const auto* field = descriptor->FindFieldByName(names[i]);
+    if (!field) return std::nullopt;
+    if (i + 1 == names.size()) {
+      const auto location = node->GetLocation(field, field->is_repeated() ? 0 : -1);
+      if (location.line < 0) return std::nullopt;
+      return std::make_pair(location.line, location.column);
+    }
+    node = node->GetTreeForNested(field, -1);
+    descriptor = field->message_type();
+    if (!node || !descriptor) return std::nullopt;
+  }
+  return std::nullopt;
+}
+
+}  // namespace
+
+config::RunConfig ParseRunConfig(const std::string& text, const std::string& source) {
+  config::RunConfig config;
+  TextFormat::Parser parser;
+  CollectFirstError errors;
+  TextFormat::ParseInfoTree tree;
+  parser.RecordErrorsTo(&errors);
+  parser.WriteLocationsTo(&tree);
+  if (!parser.ParseFromString(text, &config)) {
+    throw ConfigError(source + ":" + errors.error().value_or("0:0: could not parse"));
+  }
+  if (auto found = FindProblem(config)) {
+    const auto where = Locate(tree, *config::RunConfig::descriptor(), found->path);
+    const std::string position =
+        where ? CollectFirstError::Located(where->first, where->second, "") : std::string();
+    throw ConfigError(source + ":" + position + found->path + ": " + found->message);
+  }
+  return config;
+}
+
+config::RunConfig LoadRunConfig(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw ConfigError(path + ": cannot open configuration file");
+  std::stringstream text;
+  text << in.rdbuf();
+  return ParseRunConfig(text.str(), path);
+}
+
+void ApplyOverrides(const std::vector<std::string>& overrides, config::RunConfig& config) {
+  for (const std::string& item : overrides) {
+    const auto equals = item.find('=');
+    if (equals == std::string::npos || equals == 0)
+      throw ConfigError("override \"" + item + "\": expected field.path=value");
+    const std::string path = item.substr(0, equals);
+    const std::string value = item.substr(equals + 1);
+    // "a.b.c=v" becomes the text "a { b { c: v } }", merged over the config.
+    std::vector<std::string> names;
+    std::istringstream parts(path);
+    std::string part;
+    while (std::getline(parts, part, '.')) names.push_back(part);
+    std::string text;
+    for (size_t i = 0; i + 1 < names.size(); ++i) text += names[i] + " { ";
+    text += names.back() + ": " + value;
+    for (size_t i = 0; i + 1 < names.size(); ++i) text += " }";
+    // A repeated field given anew replaces the old list instead of appending to it.
+    const google::protobuf::Descriptor* descriptor = config::RunConfig::descriptor();
+    google::protobuf::Message* target = &config;
+    for (size_t i = 0; i < names.size(); ++i) {
+      const auto* field = descriptor->FindFieldByName(names[i]);
+      if (!field) throw ConfigError("override \"" + item + "\": no field \"" + names[i] + "\"");
+      if (i + 1 == names.size()) {
+        if (field->is_repeated()) target->GetReflection()->ClearField(target, field);
+      } else {
+        if (field->type() != google::protobuf::FieldDescriptor::TYPE_MESSAGE)
+          throw ConfigError("override \"" + item + "\": \"" + names[i] + "\" is not a message");
+        target = target->GetReflection()->MutableMessage(target, field);
+        descriptor = field->message_type();
+      }
+    }
+    TextFormat::Parser parser;
+    CollectFirstError errors;
+    parser.RecordErrorsTo(&errors);
+    parser.AllowPartialMessage(true);
+    if (!parser.MergeFromString(text, &config))
+      throw ConfigError("override \"" + item + "\": " + errors.error().value_or("invalid value"));
+  }
+  ValidateRunConfig(config);
+}
+
+void ValidateRunConfig(const config::RunConfig& config) {
+  if (auto found = FindProblem(config)) throw ConfigError(found->path + ": " + found->message);
+}
+
+std::string FormatRunConfig(const config::RunConfig& config) {
+  // Fill every default in explicitly so the printed file says exactly what was used.
+  config::RunConfig filled = config;
+  std::vector<google::protobuf::Message*> stack{&filled};
+  while (!stack.empty()) {
+    google::protobuf::Message* message = stack.back();
+    stack.pop_back();
+    const auto* descriptor = message->GetDescriptor();
+    const auto* reflection = message->GetReflection();
+    for (int i = 0; i < descriptor->field_count(); ++i) {
+      const auto* field = descriptor->field(i);
+      if (field->is_repeated() || reflection->HasField(*message, field)) {
+        if (field->type() == google::protobuf::FieldDescriptor::TYPE_MESSAGE && !field->is_repeated())
+          stack.push_back(reflection->MutableMessage(message, field));
+        continue;
+      }
+      if (field->type() == google::protobuf::FieldDescriptor::TYPE_MESSAGE) {
+        stack.push_back(reflection->MutableMessage(message, field));
+        continue;
+      }
+      if (!field->has_default_value()) continue;
+      switch (field->cpp_type()) {
+        using F = google::protobuf::FieldDescriptor;
+        case F::CPPTYPE_INT32: reflection->SetInt32(message, field, field->default_value_int32()); break;
+        case F::CPPTYPE_INT64: reflection->SetInt64(message, field, field->default_value_int64()); break;
+        case F::CPPTYPE_UINT32: reflection->SetUInt32(message, field, field->default_value_uint32()); break;
+        case F::CPPTYPE_UINT64: reflection->SetUInt64(message, field, field->default_value_uint64()); break;
+        case F::CPPTYPE_DOUBLE: reflection->SetDouble(message, field, field->default_value_double()); break;
+        case F::CPPTYPE_FLOAT: reflection->SetFloat(message, field, field->default_value_float()); break;
+        case F::CPPTYPE_BOOL: reflection->SetBool(message, field, field->default_value_bool()); break;
+        case F::CPPTYPE_STRING: reflection->SetString(message, field, field->default_value_string()); break;
+        case F::CPPTYPE_ENUM: reflection->SetEnum(message, field, field->default_value_enum()); break;
+        default: break;
+      }
+    }
+  }
+  std::string text;
+  TextFormat::PrintToString(filled, &text);
+  return text;
+}
+
+std::vector<int> HiddenSizes(const config::SacConfig& sac) {
+  if (sac.hidden().empty()) return {64, 64};
+  return {sac.hidden().begin(), sac.hidden().end()};
+}
+
+}  // namespace unthrottle

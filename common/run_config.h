@@ -1,0 +1,37 @@
+#pragma once
+// The run configuration: a protobuf message read from text format (config.proto), checked
+// for consistency, with every error naming the file, the line and the field.
+
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "unthrottle/config.pb.h"
+
+namespace unthrottle {
+
+class ConfigError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+// Reads and validates a text-format RunConfig. Throws ConfigError "path:line:column: ...".
+config::RunConfig LoadRunConfig(const std::string& path);
+
+// Parses and validates text; `source` names it in errors (a path, "<command line>").
+config::RunConfig ParseRunConfig(const std::string& text, const std::string& source);
+
+// Applies "field.path=value" overrides (e.g. "sac.batch_size=128", "sac.hidden=[32, 32]")
+// on top of `config`, then validates. Throws ConfigError naming the override.
+void ApplyOverrides(const std::vector<std::string>& overrides, config::RunConfig& config);
+
+// Throws ConfigError naming the first inconsistent field ("sac.batch_size: ...").
+void ValidateRunConfig(const config::RunConfig& config);
+
+// Text format of the config with every default filled in, as printed into each run folder.
+std::string FormatRunConfig(const config::RunConfig& config);
+
+// The hidden sizes in force: sac.hidden, or [64, 64] when empty.
+std::vector<int> HiddenSizes(const config::SacConfig& sac);
+
+}  // namespace unthrottle

@@ -1,0 +1,38 @@
+# The bottom layer: message schemas, the DDS envelope and the typed publish/subscribe API.
+
+# Protobuf messages, generated with import paths relative to proto/ so that generated
+# headers are included as "unthrottle/messages.pb.h".
+set(UNTHROTTLE_PROTOS
+  ${CMAKE_CURRENT_SOURCE_DIR}/unthrottle/config.proto
+  ${CMAKE_CURRENT_SOURCE_DIR}/unthrottle/messages.proto
+  ${CMAKE_CURRENT_SOURCE_DIR}/unthrottle/checkpoint.proto)
+set(PROTO_OUT ${CMAKE_CURRENT_BINARY_DIR}/gen)
+file(MAKE_DIRECTORY ${PROTO_OUT}/unthrottle)
+set(PROTO_SRCS)
+set(PROTO_HDRS)
+foreach(proto ${UNTHROTTLE_PROTOS})
+  get_filename_component(name ${proto} NAME_WE)
+  list(APPEND PROTO_SRCS ${PROTO_OUT}/unthrottle/${name}.pb.cc)
+  list(APPEND PROTO_HDRS ${PROTO_OUT}/unthrottle/${name}.pb.h)
+endforeach()
+add_custom_command(
+  OUTPUT ${PROTO_SRCS} ${PROTO_HDRS}
+  COMMAND protobuf::protoc --proto_path=${CMAKE_CURRENT_SOURCE_DIR} --cpp_out=${PROTO_OUT}
+          ${UNTHROTTLE_PROTOS}
+  DEPENDS ${UNTHROTTLE_PROTOS} protobuf::protoc
+  COMMENT "Generating protobuf messages")
+add_library(unthrottle_messages STATIC ${PROTO_SRCS})
+target_include_directories(unthrottle_messages PUBLIC ${PROTO_OUT})
+target_link_libraries(unthrottle_messages PUBLIC protobuf::libprotobuf)
+target_compile_options(unthrottle_messages PRIVATE -w)
+
+# The DDS envelope type, compiled by Cyclone's idlc.
+idlc_generate(TARGET unthrottle_envelope FILES ${CMAKE_CURRENT_SOURCE_DIR}/envelope.idl)
+
+add_library(unthrottle_wire STATIC
+  wire/participant.cc
+  wire/raw_endpoint.cc)
+target_link_libraries(unthrottle_wire PUBLIC unthrottle_messages unthrottle_envelope
+                      CycloneDDS::ddsc Threads::Threads)
+target_compile_definitions(unthrottle_wire PRIVATE
+  UNTHROTTLE_DDS_PROFILE_DIR="${CMAKE_SOURCE_DIR}/deploy/dds")
