@@ -12,6 +12,12 @@ endif()
 option(UNTHROTTLE_NATIVE "Build for the host CPU (-march=native)" ON)
 if(UNTHROTTLE_NATIVE)
   add_compile_options(-march=native)
+  # GCC 12.2 (Debian 12) miscompiles with AVX-512 enabled: a std::vector<float> initialised
+  # from {1,1,1,1,0,0,0,0} reads back as eight ones at -O2 (a ymm broadcast where an xmm one
+  # is needed). AVX2 and FMA stay on; AVX-512 returns with a compiler that gets it right.
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
+    add_compile_options(-mno-avx512f)
+  endif()
 endif()
 add_compile_options(-Wall -Wextra -Wno-unused-parameter)
 

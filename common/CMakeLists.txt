@@ -4,3 +4,7 @@ add_library(unthrottle_common STATIC
   run_config.cc
   seeding.cc)
 target_link_libraries(unthrottle_common PUBLIC unthrottle_messages unthrottle_wire spdlog::spdlog)
+
+# The shared body of the role executables' mains.
+add_library(unthrottle_role_main STATIC role_main.cc)
+target_link_libraries(unthrottle_role_main PUBLIC unthrottle_common CLI11::CLI11)

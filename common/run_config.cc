@@ -2,6 +2,7 @@
 
 #include <google/protobuf/descriptor.h>
 #include <google/protobuf/io/tokenizer.h>
+#include <google/protobuf/io/zero_copy_stream_impl_lite.h>
 #include <google/protobuf/text_format.h>
 
 #include <cmath>
@@ -17,10 +18,17 @@ using google::protobuf::TextFormat;
 class CollectFirstError : public google::protobuf::io::ErrorCollector {
  public:
   void AddError(int line, int column, const std::string& message) override {
-    if (!error_) error_ = Located(line, column, message);
+    if (error_) return;
+    error_ = Located(line, column, message);
+    line_ = line;
+    column_ = column;
+    message_ = message;
   }
   void AddWarning(int line, int column, const std::string& message) override {}
   const std::optional<std::string>& error() const { return error_; }
+  int line() const { return line_; }
+  int column() const { return column_; }
+  const std::string& message() const { return message_; }
 
   // Lines and columns from the tokenizer are zero-based.
   static std::string Located(int line, int column, const std::string& message) {
@@ -29,7 +37,45 @@ class CollectFirstError : public google::protobuf::io::ErrorCollector {
 
  private:
   std::optional<std::string> error_;
+  int line_ = 0;
+  int column_ = 0;
+  std::string message_;
 };
+
+class IgnoreErrors : public google::protobuf::io::ErrorCollector {
+ public:
+  void AddError(int line, int column, const std::string& message) override {}
+};
+
+// The dotted path of the field whose value starts at (line, column) (zero-based), e.g.
+// "sac.batch_size" for a value the parser rejected; nullopt if the position is not a value.
+// The parser's own message ("Expected integer, got: ...") names no field.
+std::optional<std::string> FieldOfValueAt(const std::string& text, int line, int column) {
+  google::protobuf::io::ArrayInputStream input(text.data(), static_cast<int>(text.size()));
+  IgnoreErrors ignore;
+  google::protobuf::io::Tokenizer tokenizer(&input, &ignore);
+  std::vector<std::string> scopes;
+  std::string identifier, field;
+  bool at_value = false;
+  while (tokenizer.Next()) {
+    const auto& token = tokenizer.current();
+    if (token.line > line || (token.line == line && token.column >= column)) break;
+    const bool was_identifier = token.type == google::protobuf::io::Tokenizer::TYPE_IDENTIFIER;
+    if (token.text == ":") {
+      field = identifier;
+    } else if (token.text == "{" || token.text == "<") {
+      scopes.push_back(identifier);
+    } else if ((token.text == "}" || token.text == ">") && !scopes.empty()) {
+      scopes.pop_back();
+    }
+    at_value = token.text == ":";
+    identifier = was_identifier ? token.text : "";
+  }
+  if (!at_value || field.empty()) return std::nullopt;
+  std::string path;
+  for (const std::string& scope : scopes) path += scope + ".";
+  return path + field;
+}
 
 struct FieldProblem {
   std::string path;     // "sac.batch_size"
@@ -130,7 +176,13 @@ config::RunConfig ParseRunConfig(const std::string& text, const std::string& sou
   parser.RecordErrorsTo(&errors);
   parser.WriteLocationsTo(&tree);
   if (!parser.ParseFromString(text, &config)) {
-    throw ConfigError(source + ":" + errors.error().value_or("0:0: could not parse"));
+    if (!errors.error()) throw ConfigError(source + ":0:0: could not parse");
+    if (auto field = FieldOfValueAt(text, errors.line(), errors.column())) {
+      throw ConfigError(source + ":" +
+                        CollectFirstError::Located(errors.line(), errors.column(),
+                                                   *field + ": " + errors.message()));
+    }
+    throw ConfigError(source + ":" + *errors.error());
   }
   if (auto found = FindProblem(config)) {
     const auto where = Locate(tree, *config::RunConfig::descriptor(), found->path);

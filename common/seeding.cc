@@ -31,6 +31,18 @@ Rng::Rng(uint64_t seed) {
   for (uint64_t& word : s_) word = SplitMix64(state);
 }
 
+Rng::Rng(const State& state) : has_spare_(state.has_spare), spare_(state.spare) {
+  for (int i = 0; i < 4; ++i) s_[i] = state.words[i];
+}
+
+Rng::State Rng::state() const {
+  State state;
+  for (int i = 0; i < 4; ++i) state.words[i] = s_[i];
+  state.has_spare = has_spare_;
+  state.spare = spare_;
+  return state;
+}
+
 uint64_t Rng::NextU64() {
   const uint64_t result = RotateLeft(s_[0] + s_[3], 23) + s_[0];
   const uint64_t t = s_[1] << 17;

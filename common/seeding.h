@@ -25,7 +25,17 @@ uint64_t DeriveSeed(uint64_t run_seed, SeedRole role, uint64_t actor_id = 0,
 // distributions of <random>, whose algorithms are implementation-defined).
 class Rng {
  public:
+  // Everything the generator holds, so that a stream can be saved and resumed exactly (replay
+  // snapshots keep the sampler's position).
+  struct State {
+    uint64_t words[4] = {0, 0, 0, 0};
+    bool has_spare = false;
+    double spare = 0.0;
+  };
+
   explicit Rng(uint64_t seed);
+  explicit Rng(const State& state);
+  State state() const;
   uint64_t NextU64();
   // Uniform in [0, 1) with 53 random bits.
   double Uniform();

@@ -26,13 +26,21 @@ target_include_directories(unthrottle_messages PUBLIC ${PROTO_OUT})
 target_link_libraries(unthrottle_messages PUBLIC protobuf::libprotobuf)
 target_compile_options(unthrottle_messages PRIVATE -w)
 
-# The DDS envelope type, compiled by Cyclone's idlc.
-idlc_generate(TARGET unthrottle_envelope FILES ${CMAKE_CURRENT_SOURCE_DIR}/envelope.idl)
+# The DDS envelope type, compiled by Cyclone's idlc. idlc_generate makes an INTERFACE library
+# whose sources compile into whatever links it: only unthrottle_wire does (privately), and
+# the generated header's folder is published so that tests can build envelopes by hand.
+idlc_generate(TARGET unthrottle_envelope_idl FILES ${CMAKE_CURRENT_SOURCE_DIR}/envelope.idl)
 
 add_library(unthrottle_wire STATIC
+  wire/domain_config.cc
+  wire/envelope_cdr.cc
   wire/participant.cc
-  wire/raw_endpoint.cc)
-target_link_libraries(unthrottle_wire PUBLIC unthrottle_messages unthrottle_envelope
-                      CycloneDDS::ddsc Threads::Threads)
+  wire/qos.cc
+  wire/raw_endpoint.cc
+  wire/waitset.cc)
+target_link_libraries(unthrottle_wire
+  PUBLIC unthrottle_messages CycloneDDS::ddsc Threads::Threads
+  PRIVATE unthrottle_envelope_idl)
+target_include_directories(unthrottle_wire PUBLIC ${CMAKE_CURRENT_BINARY_DIR})
 target_compile_definitions(unthrottle_wire PRIVATE
   UNTHROTTLE_DDS_PROFILE_DIR="${CMAKE_SOURCE_DIR}/deploy/dds")

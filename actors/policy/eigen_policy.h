@@ -1,9 +1,13 @@
 #pragma once
 // The acting policy: the actor network's forward pass in Eigen, evaluated from the weights
 // message, so actors never link LibTorch. Matches the learner's network to 1e-5.
+//
+// Network (ALGORITHM.md section 1, SB3's layout): obs -> [Linear -> ReLU] per hidden layer ->
+// latent; two linear heads on the latent, mu and log_std, log_std clamped to [-20, 2].
+// One call evaluates a whole batch (all environments of an actor) with one matrix product
+// per layer; after the first call with a given batch size no call allocates.
 
 #include <Eigen/Dense>
-
 #include <cstdint>
 #include <vector>
 
@@ -13,12 +17,21 @@ namespace unthrottle::actors {
 
 class EigenPolicy {
  public:
-  // Throws std::invalid_argument naming the tensor whose name or shape does not fit.
+  static constexpr float kLogStdMin = -20.0f;
+  static constexpr float kLogStdMax = 2.0f;
+
+  // Throws std::invalid_argument naming the tensor whose name or shape does not fit, or the
+  // first non-finite value.
   explicit EigenPolicy(const msg::PolicyWeights& weights);
+
+  // Replaces the weights, reusing storage when the shapes are unchanged. Validates first:
+  // on a throw (as in the constructor) the policy keeps its previous weights and version.
+  void Load(const msg::PolicyWeights& weights);
 
   uint64_t version() const { return version_; }
   int obs_dim() const { return obs_dim_; }
   int act_dim() const { return act_dim_; }
+  int num_hidden() const { return static_cast<int>(hidden_.size()); }
 
   // obs: n x obs_dim, row-major. Writes mu and log_std (clamped to [-20, 2]), n x act_dim.
   void Forward(const float* obs, int n, float* mu, float* log_std);
@@ -27,19 +40,25 @@ class EigenPolicy {
   void Act(const float* obs, int n, const float* noise, float* action, float* mean_action);
 
  private:
-  using Matrix = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+  // Column-major with one column per batch row: the row-major n x dim arrays of the
+  // interface are exactly these matrices' memory, so inputs and outputs map without copies.
+  using Matrix = Eigen::MatrixXf;
   using Vector = Eigen::VectorXf;
   struct Layer {
     Matrix weight;  // [out, in]
-    Vector bias;
+    Vector bias;    // [out]
   };
+
+  // Evaluates the hidden layers and both heads into mu_out_ / log_std_out_ (act_dim x n).
+  void Evaluate(const float* obs, int n);
+
   uint64_t version_ = 0;
   int obs_dim_ = 0;
   int act_dim_ = 0;
   std::vector<Layer> hidden_;
   Layer mu_;
   Layer log_std_;
-  // Scratch activations, reused across calls.
+  // Scratch activations (out x n per hidden layer), reused across calls.
   std::vector<Matrix> activations_;
   Matrix mu_out_, log_std_out_;
 };

@@ -2,8 +2,13 @@
 // One run's DDS participant: the domain, discovery tag and partition derived from the run id.
 //
 // Two participants with different run ids never see each other, not even in discovery: the
-// domain is created with Cyclone's discovery tag set to the run id, and every reader and
-// writer lives in the partition named after it.
+// run's domain is created with Cyclone's discovery tag set to the run id (participants with
+// another tag are ignored when they announce themselves), and every reader and writer lives
+// in the partition named after it. Cyclone's configuration is per domain within a process, so
+// each run gets its own in-process domain (allocated here, shared by all participants of that
+// run in the process and deleted with the last of them); on the network all of them use
+// `domain_id` (Cyclone's ExternalDomainId), so processes of one run find each other whichever
+// in-process domains they were given.
 
 #include <dds/dds.h>
 
@@ -13,19 +18,23 @@
 namespace unthrottle::wire {
 
 struct ParticipantOptions {
+  // Names the partition and the discovery tag: letters, digits, '.', '_' and '-'.
   std::string run_id;
-  // Who is sending (role and index, e.g. "actor/0"); stamped on every envelope.
+  // Who is sending (role and index, e.g. "actor/0"); stamped on every envelope and used as
+  // the participant's DDS entity name.
   std::string sender;
-  // deploy/dds/<profile>.xml: "loopback", "multihost", "secure", "shm".
+  // deploy/dds/<profile>.xml: "loopback", "multihost", "secure", "shm". The folder is
+  // deploy/dds of the source tree, or $UNTHROTTLE_DDS_DIR when that is set.
   std::string profile = "loopback";
-  // Unicast peers (multi-host profiles).
+  // Unicast peers ("host" or "host:port"), added to the profile's own.
   std::vector<std::string> peers;
+  // The DDS domain on the network (port numbers derive from it), 0 to 230.
   int domain_id = 0;
 };
 
 class Participant {
  public:
-  // Throws WireError naming what failed (profile file, domain creation).
+  // Throws WireError naming what failed (run id, profile file, domain creation).
   explicit Participant(const ParticipantOptions& options);
   ~Participant();
   Participant(const Participant&) = delete;
@@ -34,10 +43,13 @@ class Participant {
   const std::string& run_id() const { return options_.run_id; }
   const std::string& sender() const { return options_.sender; }
   dds_entity_t handle() const { return participant_; }
+  // The in-process domain this participant was created in (shared with the run's others).
+  dds_domainid_t local_domain() const { return local_domain_; }
 
  private:
   ParticipantOptions options_;
-  dds_entity_t domain_ = 0;
+  std::string domain_key_;
+  dds_domainid_t local_domain_ = 0;
   dds_entity_t participant_ = 0;
 };
 

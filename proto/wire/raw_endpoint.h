@@ -2,84 +2,143 @@
 // The untyped writer and reader of envelopes. Publisher<Msg> and Subscriber<Msg> are thin
 // typed layers over these; everything DDS-specific (QoS, partitions, sequence numbers, gap
 // counting, rejection of bad envelopes) happens here.
+//
+// Neither class is thread-safe: one thread uses an endpoint (several endpoints of one
+// Participant may be used from different threads).
 
 #include <dds/dds.h>
+#include <dds/ddsc/dds_statistics.h>
 
 #include <chrono>
 #include <cstdint>
+#include <functional>
 #include <map>
-#include <optional>
 #include <string>
+#include <string_view>
+#include <vector>
 
 #include "proto/wire/participant.h"
 #include "proto/wire/topics.h"
 
 namespace unthrottle::wire {
 
+// Cyclone's own counters of one writer, since it was created.
+struct WriterStatistics {
+  uint64_t retransmitted_bytes = 0;  // resent after readers reported them missing
+  uint32_t throttle_count = 0;       // writes that blocked on unacknowledged data
+  uint64_t throttled_ns = 0;         // time spent blocked in them
+};
+
 class RawWriter {
  public:
+  // Throws WireError naming the topic if DDS refuses the topic or writer.
   RawWriter(Participant& participant, const TopicSpec& topic);
   ~RawWriter();
   RawWriter(const RawWriter&) = delete;
   RawWriter& operator=(const RawWriter&) = delete;
 
-  // Writes one envelope with the next sequence number (1, 2, ...). Blocks while the
-  // readers' resource limits are full, at most the topic's blocking time; throws WireError
-  // if that passes.
-  void Write(uint32_t type, const std::string& payload);
+  // Writes one envelope with the next sequence number (1, 2, ...) and sends it at once
+  // (with whatever WriteBatched left waiting). Blocks while the writer's unacknowledged data
+  // is above its watermark (readers full or slow), at most the topic's blocking time; then
+  // throws WireError naming the topic. A failed write still uses up its sequence number, so
+  // readers that did not get it count a gap.
+  void Write(uint32_t type, std::string_view payload);
+  // As Write, but a small envelope may wait in the writer, packed with the next ones into
+  // one datagram, until Flush(), the next Write() or a full datagram: throughput for bursts
+  // of small messages at the price of latency. Local readers get it at once either way.
+  void WriteBatched(uint32_t type, std::string_view payload);
+  // Sends what WriteBatched left waiting.
+  void Flush();
   uint64_t written() const { return sequence_; }
-  // Number of readers currently matched (for start-up synchronisation in tests/launcher).
+  // Readers currently matched (for start-up synchronisation, see WaitForMatched).
   int MatchedReaders() const;
+  // Blocks until every matched reader acknowledged everything written, at most `timeout`;
+  // false on timeout. Flushes first. For a clean exit after the last write.
+  bool WaitForAcknowledgments(std::chrono::nanoseconds timeout);
+  WriterStatistics Statistics() const;
+  const TopicSpec& topic() const { return topic_spec_; }
 
  private:
+  void WriteEnvelope(uint32_t type, std::string_view payload);
+  // Deletes what the constructor created (also after it failed half-way).
+  void Release();
+
   Participant& participant_;
+  TopicSpec topic_spec_;
   dds_entity_t topic_ = 0;
   dds_entity_t publisher_ = 0;
   dds_entity_t writer_ = 0;
+  struct dds_statistics* statistics_ = nullptr;
   uint64_t sequence_ = 0;
 };
 
 struct ReceiveStats {
   uint64_t received = 0;    // valid envelopes delivered to the caller
-  uint64_t gaps = 0;        // sequence numbers skipped, summed over writers
-  uint64_t malformed = 0;   // payload that does not parse, or a truncated envelope
+  uint64_t gaps = 0;        // kData: sequence numbers never seen, summed over writers
+  uint64_t superseded = 0;  // kLatestState: older samples replaced before they were taken
+  uint64_t duplicates = 0;  // a sequence number at or below one already seen from its writer
+  uint64_t malformed = 0;   // payload that does not parse as the expected message
+  uint64_t truncated = 0;   // envelope cut short, without sender or sequence number, or
+                            // whose payload is not as long as its payload_size says
   uint64_t wrong_type = 0;  // envelope of another message type
   uint64_t foreign = 0;     // envelope stamped with another run id
+  uint64_t rejected() const { return duplicates + malformed + truncated + wrong_type + foreign; }
 };
 
-struct RawEnvelope {
+// One writer as its readers know it: a restarted sender is a new writer, numbering from 1.
+struct WriterRecord {
   std::string sender;
+  uint64_t last_sequence = 0;
+  uint64_t gaps = 0;  // or superseded samples, for kLatestState
+};
+
+// An accepted envelope; the payload points into DDS's buffer and is valid only during the
+// callback that receives it.
+struct EnvelopeView {
+  std::string_view sender;
   uint64_t sequence = 0;
   uint32_t type = 0;
-  std::string payload;
+  const uint8_t* payload = nullptr;
+  size_t payload_size = 0;
 };
 
 class RawReader {
  public:
+  // Throws WireError naming the topic if DDS refuses the topic or reader.
   RawReader(Participant& participant, const TopicSpec& topic, uint32_t expected_type);
   ~RawReader();
   RawReader(const RawReader&) = delete;
   RawReader& operator=(const RawReader&) = delete;
 
-  // The next envelope of the expected type, waiting at most `timeout`; nullopt on timeout.
-  // Envelopes of the wrong type or with another run id are counted and skipped.
-  std::optional<RawEnvelope> Take(std::chrono::nanoseconds timeout);
-  // Counts a payload the typed layer could not parse.
-  void CountMalformed() { ++stats_.malformed; }
+  // Takes envelopes until one of the expected type is accepted by `parse` (false: its
+  // payload does not parse, counted as malformed), waiting at most `timeout` in total;
+  // false on timeout. Envelopes of another run or type, truncated ones and duplicates are
+  // counted and skipped; every writer's sequence numbers are checked for gaps first.
+  bool Take(std::chrono::nanoseconds timeout,
+            const std::function<bool(const EnvelopeView&)>& parse);
   const ReceiveStats& stats() const { return stats_; }
+  // Every writer seen so far, in the order first seen.
+  std::vector<WriterRecord> Writers() const;
   dds_entity_t reader() const { return reader_; }
-  // Number of writers currently matched.
+  // Writers currently matched.
   int MatchedWriters() const;
+  const TopicSpec& topic() const { return topic_spec_; }
 
  private:
+  void Release();
+  // Sequence bookkeeping for one envelope; false if it is a duplicate.
+  bool CheckSequence(dds_instance_handle_t writer, std::string_view sender, uint64_t sequence);
+
   Participant& participant_;
+  TopicSpec topic_spec_;
   uint32_t expected_type_;
   dds_entity_t topic_ = 0;
   dds_entity_t subscriber_ = 0;
   dds_entity_t reader_ = 0;
   dds_entity_t waitset_ = 0;
   dds_entity_t read_condition_ = 0;
-  std::map<std::string, uint64_t> last_sequence_;
+  std::map<dds_instance_handle_t, size_t> writer_index_;
+  std::vector<WriterRecord> writers_;
   ReceiveStats stats_;
 };
 

@@ -1,12 +1,18 @@
 #pragma once
-// The run's topics and the QoS family each one uses (ARCHITECTURE.md "Topics and messages").
+// The run's topics and the QoS family each one uses (ARCHITECTURE.md "Topics and messages";
+// proto/wire/qos.h turns a TopicSpec into DDS QoS).
+
+#include <chrono>
+#include <cstdint>
 
 namespace unthrottle::wire {
 
 enum class TopicKind {
-  // reliable, transient-local, keep-last 1: a late or restarted reader gets the latest at once.
+  // Reliable, transient-local, keep-last 1 (with the matching durability service): a late or
+  // restarted reader gets the latest sample at once. A reader that takes slowly sees only the
+  // newest; the ones it never saw are counted as superseded, not as gaps.
   kLatestState,
-  // reliable, volatile, keep-all with resource limits and a bounded blocking time; flow
+  // Reliable, volatile, keep-all with resource limits and a bounded blocking time; flow
   // control above it (credits) keeps writers from outrunning readers.
   kData,
 };
@@ -14,6 +20,11 @@ enum class TopicKind {
 struct TopicSpec {
   const char* name;
   TopicKind kind;
+  // kData: samples a reader holds before its writers block (samples, not bytes).
+  int32_t max_samples = 1024;
+  // The longest a publish waits for readers to make room (kData) or to acknowledge
+  // (kLatestState, rarely) before it fails with WireError.
+  std::chrono::milliseconds max_blocking = std::chrono::seconds(10);
 };
 
 inline constexpr TopicSpec kWeightsTopic{"weights", TopicKind::kLatestState};

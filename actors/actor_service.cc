@@ -1,0 +1,319 @@
+#include "actors/actor_service.h"
+
+#include <spdlog/spdlog.h>
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+#include <utility>
+
+#include "proto/wire/topics.h"
+
+namespace unthrottle::actors {
+namespace {
+
+using std::chrono::milliseconds;
+
+// How long one blocking take waits before the loop looks at the other inputs again.
+constexpr milliseconds kPollInterval{10};
+constexpr std::chrono::seconds kStatsInterval{1};
+constexpr std::chrono::seconds kLogInterval{5};
+// The discovery wait for the replay's reader; processes of one run start within seconds.
+constexpr std::chrono::seconds kReaderTimeout{60};
+// How long the last batch may take to be acknowledged before Run returns anyway.
+constexpr std::chrono::seconds kAckTimeout{10};
+
+int64_t TotalUpdates(const config::RunConfig& config) {
+  const int64_t total = config.total_steps();
+  const int64_t starts = config.replay().learning_starts();
+  if (total <= starts) return 0;
+  return static_cast<int64_t>(
+      std::floor(static_cast<double>(total - starts) * config.replay().updates_per_step()));
+}
+
+double Seconds(std::chrono::steady_clock::duration duration) {
+  return std::chrono::duration<double>(duration).count();
+}
+
+}  // namespace
+
+ActorService::ActorService(const RoleContext& context, uint32_t actor_id)
+    : context_(context),
+      actor_id_(actor_id),
+      name_("actor/" + std::to_string(actor_id)),
+      learning_starts_(context.config.replay().learning_starts()),
+      updates_per_step_(context.config.replay().updates_per_step()),
+      max_weight_lag_(context.config.actor().max_weight_lag()),
+      total_updates_(TotalUpdates(context.config)),
+      flush_transitions_(static_cast<uint32_t>(context.config.actor().flush_transitions())),
+      flush_after_(std::chrono::duration_cast<Clock::duration>(
+          std::chrono::duration<double, std::milli>(context.config.actor().flush_ms()))),
+      collector_(context.config, actor_id),
+      transitions_(context.participant, wire::kTransitionsTopic),
+      episodes_(context.participant, wire::kEpisodesTopic),
+      stats_(context.participant, wire::kStatsTopic),
+      weights_(context.participant, wire::kWeightsTopic),
+      credit_(context.participant, wire::kCreditTopic),
+      control_(context.participant, wire::kControlTopic),
+      started_(Clock::now()),
+      last_stats_(started_) {
+  if (actor_id >= static_cast<uint32_t>(context.config.actor().num_actors())) {
+    throw std::invalid_argument(
+        "actor id " + std::to_string(actor_id) +
+        " is outside actor.num_actors = " + std::to_string(context.config.actor().num_actors()));
+  }
+}
+
+bool ActorService::Stopped() const { return context_.stop.load() || stop_requested_; }
+
+void ActorService::DrainInputs() {
+  while (auto control = control_.Poll()) HandleControl(control->message);
+  while (auto credit = credit_.Poll()) HandleCredit(credit->message);
+  // Only the newest weights matter; older ones are not worth loading.
+  std::optional<wire::Received<msg::PolicyWeights>> newest;
+  while (auto weights = weights_.Poll()) newest = std::move(weights);
+  if (newest) HandleWeights(*newest);
+}
+
+void ActorService::HandleControl(const msg::Control& control) {
+  if (control.command() == msg::Control::COMMAND_STOP) {
+    spdlog::info("{}: STOP received ({})", name_, control.reason());
+    stop_requested_ = true;
+  }
+}
+
+void ActorService::HandleCredit(const msg::Credit& credit) {
+  if (credit.actor_id() != actor_id_) return;
+  if (!credit_state_ && collector_.steps() == 0 && credit.actor_inserted() > 0) {
+    spdlog::info("{}: resuming after {} steps already in the replay", name_,
+                 credit.actor_inserted());
+    collector_.ResumeAt(credit.actor_inserted());
+    sent_ = credit.actor_inserted();
+  }
+  credit_state_ = credit;
+}
+
+void ActorService::HandleWeights(const wire::Received<msg::PolicyWeights>& weights) {
+  const msg::PolicyWeights& message = weights.message;
+  const EnvSpec& spec = collector_.spec();
+  const std::string where = name_ + ": weights version " + std::to_string(message.version()) +
+                            " from " + weights.sender + ": ";
+  if (message.obs_dim() != static_cast<uint32_t>(spec.obs_dim) ||
+      message.act_dim() != static_cast<uint32_t>(spec.act_dim)) {
+    throw std::invalid_argument(where + "obs_dim/act_dim " + std::to_string(message.obs_dim()) +
+                                "/" + std::to_string(message.act_dim()) + " but environment '" +
+                                spec.name + "' has " + std::to_string(spec.obs_dim) + "/" +
+                                std::to_string(spec.act_dim));
+  }
+  try {
+    if (policy_) {
+      if (message.version() < policy_->version()) {
+        spdlog::warn("{}weights went back from version {} (learner restarted?)", where,
+                     policy_->version());
+      }
+      policy_->Load(message);
+    } else {
+      policy_.emplace(message);
+    }
+  } catch (const std::invalid_argument& error) {
+    throw std::invalid_argument(where + error.what());
+  }
+}
+
+bool ActorService::AwaitFirstWeights() {
+  const Clock::time_point started = Clock::now();
+  Clock::time_point last_log = started;
+  for (;;) {
+    DrainInputs();
+    if (Stopped()) return false;
+    if (policy_) {
+      spdlog::info("{}: policy version {} after {:.2f} s", name_, policy_->version(),
+                   Seconds(Clock::now() - started));
+      return true;
+    }
+    if (auto weights = weights_.Take(kPollInterval)) HandleWeights(*weights);
+    if (!policy_ && Clock::now() - last_log >= kLogInterval) {
+      last_log = Clock::now();
+      spdlog::info("{}: waiting for weights on '{}' ({:.0f} s)", name_, wire::kWeightsTopic.name,
+                   Seconds(last_log - started));
+    }
+  }
+}
+
+bool ActorService::AwaitReplayReader() {
+  const Clock::time_point started = Clock::now();
+  Clock::time_point last_log = started;
+  while (!wire::WaitForMatched(transitions_, 1, kPollInterval)) {
+    DrainInputs();
+    if (Stopped()) return false;
+    const Clock::time_point now = Clock::now();
+    if (now - started >= kReaderTimeout) {
+      throw std::runtime_error(name_ + ": no reader matched on '" + wire::kTransitionsTopic.name +
+                               "' within " + std::to_string(kReaderTimeout.count()) +
+                               " s (is the replay running?)");
+    }
+    if (now - last_log >= kLogInterval) {
+      last_log = now;
+      spdlog::info("{}: waiting for the replay's reader on '{}' ({:.0f} s)", name_,
+                   wire::kTransitionsTopic.name, Seconds(now - started));
+    }
+  }
+  return true;
+}
+
+int64_t ActorService::EstimatedGlobalSent() const {
+  const msg::Credit& credit = *credit_state_;
+  return static_cast<int64_t>(credit.inserted_total()) + static_cast<int64_t>(sent_) -
+         static_cast<int64_t>(credit.actor_inserted());
+}
+
+int64_t ActorService::EstimatedGlobalCollected() const {
+  const msg::Credit& credit = *credit_state_;
+  return static_cast<int64_t>(credit.inserted_total()) + static_cast<int64_t>(collector_.steps()) -
+         static_cast<int64_t>(credit.actor_inserted());
+}
+
+int64_t ActorService::UpdatesDue(int64_t est_global) const {
+  if (est_global <= learning_starts_) return 0;
+  const auto due = static_cast<int64_t>(
+      std::floor(static_cast<double>(est_global - learning_starts_) * updates_per_step_));
+  return std::min(due, total_updates_);
+}
+
+int64_t ActorService::RequiredVersion() const {
+  return std::min(UpdatesDue(EstimatedGlobalSent()) - max_weight_lag_, total_updates_);
+}
+
+void ActorService::BeginWait(Wait wait) {
+  if (waiting_ == wait) return;
+  EndWait();
+  Flush();
+  waiting_ = wait;
+  wait_started_ = Clock::now();
+  (wait == Wait::kCredit ? credit_waits_ : weights_waits_) += 1;
+}
+
+void ActorService::EndWait() {
+  if (waiting_ == Wait::kNone) return;
+  (waiting_ == Wait::kCredit ? credit_wait_s_ : weights_wait_s_) +=
+      Seconds(Clock::now() - wait_started_);
+  waiting_ = Wait::kNone;
+}
+
+void ActorService::Run() {
+  if (!AwaitFirstWeights() || !AwaitReplayReader()) return;
+  spdlog::info(
+      "{}: stepping {} x '{}' (learning_starts {}, updates_per_step {}, "
+      "max_weight_lag {}, total updates {})",
+      name_, collector_.num_envs(), collector_.spec().name, learning_starts_, updates_per_step_,
+      max_weight_lag_, total_updates_);
+  for (;;) {
+    DrainInputs();
+    const Clock::time_point now = Clock::now();
+    if (now - last_stats_ >= kStatsInterval) PublishStats(now);
+    if (Stopped()) {
+      EndWait();
+      spdlog::info("{}: stopped after {} steps ({} sent)", name_, collector_.steps(), sent_);
+      return;
+    }
+    const uint64_t steps = collector_.steps();
+    if (credit_state_ && credit_state_->budget_exhausted() &&
+        steps >= credit_state_->max_actor_steps()) {
+      Finish();
+      return;
+    }
+    if (!credit_state_ || steps >= credit_state_->max_actor_steps()) {
+      BeginWait(Wait::kCredit);
+      if (auto credit = credit_.Take(kPollInterval)) HandleCredit(credit->message);
+      continue;
+    }
+    if (static_cast<int64_t>(policy_->version()) < RequiredVersion()) {
+      BeginWait(Wait::kWeights);
+      if (auto weights = weights_.Take(kPollInterval)) HandleWeights(*weights);
+      continue;
+    }
+    EndWait();
+    StepEnvironments();
+  }
+}
+
+void ActorService::StepEnvironments() {
+  const uint64_t credit_left = credit_state_->max_actor_steps() - collector_.steps();
+  const int count = static_cast<int>(std::min<uint64_t>(collector_.num_envs(), credit_left));
+  const int64_t warm_up_left = learning_starts_ - EstimatedGlobalCollected();
+  const int uniform = static_cast<int>(std::clamp<int64_t>(warm_up_left, 0, count));
+  const bool was_empty = pending_.count() == 0;
+  collector_.Step(*policy_, count, uniform, pending_, ended_);
+  const Clock::time_point now = Clock::now();
+  if (was_empty) pending_since_ = now;
+  if (!ended_.empty()) {
+    Flush();
+    for (const msg::EpisodeSummary& summary : ended_) episodes_.Publish(summary);
+    episodes_ended_ += ended_.size();
+  } else if (pending_.count() >= flush_transitions_ ||
+             (pending_.count() > 0 && now - pending_since_ >= flush_after_)) {
+    Flush();
+  }
+}
+
+void ActorService::Flush() {
+  if (pending_.count() == 0) return;
+  pending_.set_actor_id(actor_id_);
+  pending_.set_obs_dim(static_cast<uint32_t>(collector_.spec().obs_dim));
+  pending_.set_act_dim(static_cast<uint32_t>(collector_.spec().act_dim));
+  pending_.set_actor_steps(collector_.steps());
+  transitions_.Publish(pending_);
+  sent_ += pending_.count();
+  pending_.Clear();
+}
+
+void ActorService::Finish() {
+  EndWait();
+  collector_.ReleaseHeld(pending_);
+  Flush();
+  PublishStats(Clock::now());
+  if (!transitions_.WaitForAcknowledgments(kAckTimeout)) {
+    spdlog::warn("{}: the replay did not acknowledge the last transitions within {} s", name_,
+                 kAckTimeout.count());
+  }
+  spdlog::info("{}: budget exhausted; done after {} steps ({} sent, {} episodes)", name_,
+               collector_.steps(), sent_, episodes_ended_);
+}
+
+void ActorService::PublishStats(Clock::time_point now) {
+  const double interval = Seconds(now - last_stats_);
+  const uint64_t steps = collector_.steps();
+  // A wait still in progress counts up to now.
+  const double waiting = waiting_ == Wait::kNone ? 0.0 : Seconds(now - wait_started_);
+  msg::Stats stats;
+  stats.set_role(name_);
+  stats.set_wall_time_s(Seconds(now - started_));
+  auto& values = *stats.mutable_values();
+  values["steps_per_s"] =
+      interval > 0 ? static_cast<double>(steps - steps_at_last_stats_) / interval : 0;
+  values["actor_steps"] = static_cast<double>(steps);
+  values["sent"] = static_cast<double>(sent_);
+  values["held_back"] = static_cast<double>(collector_.held());
+  values["episodes"] = static_cast<double>(episodes_ended_);
+  values["credit_waits"] = static_cast<double>(credit_waits_);
+  values["credit_wait_s"] = credit_wait_s_ + (waiting_ == Wait::kCredit ? waiting : 0.0);
+  values["weights_waits"] = static_cast<double>(weights_waits_);
+  values["weights_wait_s"] = weights_wait_s_ + (waiting_ == Wait::kWeights ? waiting : 0.0);
+  if (policy_) values["policy_version"] = static_cast<double>(policy_->version());
+  if (credit_state_) {
+    values["max_actor_steps"] = static_cast<double>(credit_state_->max_actor_steps());
+    values["inserted_total"] = static_cast<double>(credit_state_->inserted_total());
+    if (policy_) {
+      // Updates between the policy acted with and the one the protocol would have by now.
+      values["policy_lag"] = static_cast<double>(std::max<int64_t>(
+          0, UpdatesDue(EstimatedGlobalSent()) - static_cast<int64_t>(policy_->version())));
+    }
+  }
+  values["credit_gaps"] = static_cast<double>(credit_.stats().gaps);
+  values["weights_superseded"] = static_cast<double>(weights_.stats().superseded);
+  stats_.Publish(stats);
+  last_stats_ = now;
+  steps_at_last_stats_ = steps;
+}
+
+}  // namespace unthrottle::actors

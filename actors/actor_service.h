@@ -1,0 +1,134 @@
+#pragma once
+// The actor role (BRIEF "run protocol", ARCHITECTURE.md "Flow control"): K environments
+// stepped with the latest policy, within the replay's credit and the weight-lag bound,
+// transitions sent in batches with their blame bits.
+//
+// Per step of the loop, in this order:
+// 1. Take what arrived: Control (STOP ends the role), Credit for this actor (the latest
+//    counts), weights (the newest is loaded).
+// 2. Done when ctx.stop or STOP, or when the credit says budget_exhausted and this actor has
+//    taken all its credit: then the blame windows are emptied (blame 0), everything is sent,
+//    and Run waits (bounded) for the replay to acknowledge before it returns.
+// 3. Needs credit: own_steps < max_actor_steps. A step of K environments uses K steps of
+//    credit; with fewer left it steps only that many environments (round-robin), so credit is
+//    never exceeded and a lead below K cannot stall the run.
+// 4. Needs a policy of version >= required, required = min(U, max(0, floor((est_global - ls) *
+//    ups)) - max_weight_lag) with est_global = inserted_total + (own_sent - actor_inserted),
+//    U = floor((T - ls) * ups) (0 when T <= ls).
+// 5. Before blocking on 3 or 4 the pending batch is sent: the replay cannot serve the learner
+//    (and the learner cannot publish the weights waited for) without it.
+// 6. Steps: the first max(0, ls - est_collected) of the stepped environments act uniformly
+//    (est_collected = inserted_total + (own_steps - actor_inserted): steps taken, sent or
+//    not), the others sample from the policy; mean_action = tanh(mu) of the policy always.
+// 7. Sends the pending batch when it holds actor.flush_transitions transitions, when its
+//    oldest waited actor.flush_ms, and when an episode ended (after which its EpisodeSummary
+//    goes on `episodes`).
+// About once a second it publishes Stats{role "actor/<id>"} on `stats`.
+//
+// Known limit: for environments with failure semantics (EnvSpec.has_failures), each blame
+// window holds up to actor.blame_history transitions of the running episode unsent. Under
+// lockstep (max_step_lead 1, max_weight_lag 0) the replay then never receives the transitions
+// the learner's next update needs while the actor waits for that update: a deadlock until
+// the flow-control rules account for held-back transitions (the driving issue). The toy
+// environment has no failures and holds nothing back.
+//
+// A restarted actor (its first credit reports actor_inserted > 0) continues its step count
+// from actor_inserted.
+
+#include <chrono>
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "actors/collector.h"
+#include "actors/policy/eigen_policy.h"
+#include "common/role_context.h"
+#include "proto/wire/pubsub.h"
+#include "unthrottle/messages.pb.h"
+
+namespace unthrottle::actors {
+
+class ActorService {
+ public:
+  // Makes the environments and endpoints (so that readers are discoverable before Run).
+  // Throws std::invalid_argument on a bad configuration and wire::WireError from DDS.
+  ActorService(const RoleContext& context, uint32_t actor_id);
+
+  // Runs the actor until done (see above). Throws std::invalid_argument on weights that do
+  // not fit the environment, std::runtime_error when no replay reader appears on
+  // `transitions` within a minute, wire::WireError when a publish fails.
+  void Run();
+
+ private:
+  using Clock = std::chrono::steady_clock;
+  enum class Wait { kNone, kCredit, kWeights };
+
+  bool Stopped() const;
+  // Takes everything that arrived, without blocking.
+  void DrainInputs();
+  void HandleCredit(const msg::Credit& credit);
+  void HandleWeights(const wire::Received<msg::PolicyWeights>& weights);
+  void HandleControl(const msg::Control& control);
+
+  // False when stopped before the first weights arrived.
+  bool AwaitFirstWeights();
+  // The run protocol's discovery rule for `transitions`: one reader (the replay).
+  bool AwaitReplayReader();
+
+  int64_t EstimatedGlobalSent() const;
+  int64_t EstimatedGlobalCollected() const;
+  // Updates the protocol asks for after est_global steps: min(U, max(0, floor(...))).
+  int64_t UpdatesDue(int64_t est_global) const;
+  int64_t RequiredVersion() const;
+
+  // Marks the start of a wait (flushing first) or its end, for the stats.
+  void BeginWait(Wait wait);
+  void EndWait();
+  void StepEnvironments();
+  void Flush();
+  void Finish();
+  void PublishStats(Clock::time_point now);
+
+  const RoleContext& context_;
+  const uint32_t actor_id_;
+  const std::string name_;  // "actor/<id>"
+  // Protocol constants (config): ls, ups, max_weight_lag, U, flush triggers.
+  const int64_t learning_starts_;
+  const double updates_per_step_;
+  const int64_t max_weight_lag_;
+  const int64_t total_updates_;
+  const uint32_t flush_transitions_;
+  const Clock::duration flush_after_;
+
+  Collector collector_;
+  wire::Publisher<msg::TransitionBatch> transitions_;
+  wire::Publisher<msg::EpisodeSummary> episodes_;
+  wire::Publisher<msg::Stats> stats_;
+  wire::Subscriber<msg::PolicyWeights> weights_;
+  wire::Subscriber<msg::Credit> credit_;
+  wire::Subscriber<msg::Control> control_;
+
+  std::optional<EigenPolicy> policy_;
+  std::optional<msg::Credit> credit_state_;  // the latest for this actor
+  bool stop_requested_ = false;              // Control STOP
+
+  msg::TransitionBatch pending_;
+  Clock::time_point pending_since_;
+  uint64_t sent_ = 0;  // own_sent: transitions published by this actor
+  std::vector<msg::EpisodeSummary> ended_;
+
+  // Stats.
+  const Clock::time_point started_;
+  Clock::time_point last_stats_;
+  uint64_t steps_at_last_stats_ = 0;
+  uint64_t episodes_ended_ = 0;
+  Wait waiting_ = Wait::kNone;
+  Clock::time_point wait_started_;
+  uint64_t credit_waits_ = 0;
+  uint64_t weights_waits_ = 0;
+  double credit_wait_s_ = 0;
+  double weights_wait_s_ = 0;
+};
+
+}  // namespace unthrottle::actors

@@ -1,0 +1,170 @@
+#include "actors/collector.h"
+
+#include <algorithm>
+#include <stdexcept>
+#include <string>
+#include <utility>
+
+namespace unthrottle::actors {
+namespace {
+
+std::vector<std::unique_ptr<Env>> MakeEnvs(const config::RunConfig& config) {
+  std::vector<std::unique_ptr<Env>> envs;
+  for (int i = 0; i < config.actor().envs_per_actor(); ++i) envs.push_back(MakeEnv(config.env()));
+  return envs;
+}
+
+EnvSpec CheckedSpec(const std::vector<std::unique_ptr<Env>>& envs,
+                    const config::RunConfig& config) {
+  if (envs.empty()) {
+    throw std::invalid_argument("actor.envs_per_actor: must be positive (got " +
+                                std::to_string(envs.size()) + ")");
+  }
+  const EnvSpec spec = envs.front()->spec();
+  const config::EnvConfig& env = config.env();
+  if ((env.has_obs_dim() && env.obs_dim() != spec.obs_dim) ||
+      (env.has_act_dim() && env.act_dim() != spec.act_dim)) {
+    throw std::invalid_argument(
+        "env.obs_dim / env.act_dim: the config says " + std::to_string(env.obs_dim()) + " / " +
+        std::to_string(env.act_dim()) + " but environment '" + spec.name + "' has " +
+        std::to_string(spec.obs_dim) + " / " + std::to_string(spec.act_dim));
+  }
+  return spec;
+}
+
+BlameRule RuleFor(const config::ActorConfig& actor, const EnvSpec& spec) {
+  BlameRule rule;
+  rule.history = actor.blame_history();
+  rule.a_on = actor.blame_a_on();
+  rule.delta = actor.blame_delta();
+  rule.has_failures = spec.has_failures;
+  return rule;
+}
+
+}  // namespace
+
+Collector::Collector(const config::RunConfig& config, uint32_t actor_id)
+    : Collector(MakeEnvs(config), config, actor_id) {}
+
+Collector::Collector(std::vector<std::unique_ptr<Env>> envs, const config::RunConfig& config,
+                     uint32_t actor_id)
+    : actor_id_(actor_id),
+      spec_(CheckedSpec(envs, config)),
+      policy_rng_(DeriveSeed(config.seed(), SeedRole::kActorPolicy, actor_id)),
+      transition_(spec_.obs_dim, spec_.act_dim) {
+  const int k = static_cast<int>(envs.size());
+  const BlameRule rule = RuleFor(config.actor(), spec_);
+  slots_.reserve(k);
+  for (int i = 0; i < k; ++i) {
+    if (envs[i]->spec().obs_dim != spec_.obs_dim || envs[i]->spec().act_dim != spec_.act_dim) {
+      throw std::invalid_argument("Collector: environment " + std::to_string(i) +
+                                  " has other spaces than environment 0");
+    }
+    slots_.push_back(Slot{std::move(envs[i]),
+                          Rng(DeriveSeed(config.seed(), SeedRole::kEnvironment, actor_id, i)),
+                          BlameWindow(spec_.obs_dim, spec_.act_dim, rule)});
+  }
+  obs_.resize(static_cast<size_t>(k) * spec_.obs_dim);
+  noise_.resize(static_cast<size_t>(k) * spec_.act_dim);
+  action_.resize(noise_.size());
+  mean_action_.resize(noise_.size());
+  for (int i = 0; i < k; ++i) StartEpisode(i);
+}
+
+int Collector::held() const {
+  int held = 0;
+  for (const Slot& slot : slots_) held += slot.window.held();
+  return held;
+}
+
+void Collector::StartEpisode(int index) {
+  Slot& slot = slots_[index];
+  slot.env->Reset(slot.episode_seeds.NextU64(), &obs_[static_cast<size_t>(index) * spec_.obs_dim]);
+  slot.episode_id = next_episode_id_++;
+  slot.step_in_episode = 0;
+  slot.train_return = 0;
+  slot.score = 0;
+}
+
+void Collector::Step(EigenPolicy& policy, int count, int uniform, msg::TransitionBatch& out,
+                     std::vector<msg::EpisodeSummary>& ended) {
+  const int k = num_envs();
+  if (count < 1 || count > k || uniform < 0 || uniform > count) {
+    throw std::invalid_argument("Collector::Step: count " + std::to_string(count) +
+                                " and uniform " + std::to_string(uniform) +
+                                " must satisfy 1 <= count <= " + std::to_string(k) +
+                                " and 0 <= uniform <= count");
+  }
+  if (policy.obs_dim() != spec_.obs_dim || policy.act_dim() != spec_.act_dim) {
+    throw std::invalid_argument("policy version " + std::to_string(policy.version()) +
+                                " has obs_dim/act_dim " + std::to_string(policy.obs_dim()) + "/" +
+                                std::to_string(policy.act_dim()) + " but environment '" +
+                                spec_.name + "' has " + std::to_string(spec_.obs_dim) + "/" +
+                                std::to_string(spec_.act_dim));
+  }
+  ended.clear();
+  const int obs_dim = spec_.obs_dim, act_dim = spec_.act_dim;
+
+  // Noise first, in stepping order, so the draws do not depend on the policy's outputs.
+  for (int j = 0; j < count; ++j) {
+    float* row = &noise_[static_cast<size_t>((next_env_ + j) % k) * act_dim];
+    for (int d = 0; d < act_dim; ++d) {
+      row[d] =
+          static_cast<float>(j < uniform ? policy_rng_.Uniform(-1.0, 1.0) : policy_rng_.Normal());
+    }
+  }
+  policy.Act(obs_.data(), k, noise_.data(), action_.data(), mean_action_.data());
+
+  for (int j = 0; j < count; ++j) {
+    const int i = (next_env_ + j) % k;
+    Slot& slot = slots_[i];
+    float* obs = &obs_[static_cast<size_t>(i) * obs_dim];
+    const size_t act_at = static_cast<size_t>(i) * act_dim;
+    std::copy(obs, obs + obs_dim, transition_.obs.begin());
+    // Warm-up acts with the uniform draw itself; the policy's mean is still recorded.
+    const float* action = j < uniform ? &noise_[act_at] : &action_[act_at];
+    std::copy(action, action + act_dim, transition_.action.begin());
+    std::copy(&mean_action_[act_at], &mean_action_[act_at] + act_dim,
+              transition_.mean_action.begin());
+
+    const StepResult result = slot.env->Step(action, transition_.next_obs.data());
+    ++steps_;
+    transition_.reward = result.reward;
+    transition_.terminated = result.terminated;
+    transition_.truncated = result.truncated;
+    transition_.env_index = static_cast<uint32_t>(i);
+    transition_.episode_id = slot.episode_id;
+    transition_.step_in_episode = slot.step_in_episode;
+    transition_.policy_version = policy.version();
+    slot.window.Add(transition_, out);
+    slot.train_return += result.reward;
+    slot.score += result.score;
+    ++slot.step_in_episode;
+
+    if (result.terminated || result.truncated) {
+      slot.window.Flush(result.failure, out);
+      msg::EpisodeSummary& summary = ended.emplace_back();
+      summary.set_actor_id(actor_id_);
+      summary.set_env_index(static_cast<uint32_t>(i));
+      summary.set_episode_id(slot.episode_id);
+      summary.set_length(slot.step_in_episode);
+      summary.set_train_return(slot.train_return);
+      summary.set_score(slot.score);
+      summary.set_terminated(result.terminated);
+      summary.set_truncated(result.truncated);
+      summary.set_failure(result.failure);
+      summary.set_policy_version(policy.version());
+      summary.set_total_steps(steps_);
+      StartEpisode(i);
+    } else {
+      std::copy(transition_.next_obs.begin(), transition_.next_obs.end(), obs);
+    }
+  }
+  next_env_ = (next_env_ + count) % k;
+}
+
+void Collector::ReleaseHeld(msg::TransitionBatch& out) {
+  for (Slot& slot : slots_) slot.window.Flush(msg::FAILURE_NONE, out);
+}
+
+}  // namespace unthrottle::actors

@@ -1,0 +1,91 @@
+#pragma once
+// The K environments of one actor, stepped together (EnvPool's engine): one batched policy
+// evaluation per step for all of them, each environment's blame window, episode bookkeeping
+// and the actor's collection randomness. No wire and no clocks: the actor service decides
+// when to step and how many; this decides what a step does.
+//
+// Randomness (ARCHITECTURE.md "Seeds and determinism"):
+// - warm-up actions and policy noise from Rng(DeriveSeed(seed, kActorPolicy, actor_id)), drawn
+//   per stepped environment in stepping order, act_dim values each (uniform or normal);
+// - the episode seeds of environment i from Rng(DeriveSeed(seed, kEnvironment, actor_id, i)),
+//   one NextU64 per episode.
+// So the same seed, config and sequence of Step arguments and policies give the same
+// transitions, bit for bit.
+
+#include <cstdint>
+#include <memory>
+#include <vector>
+
+#include "actors/blame_window.h"
+#include "actors/env.h"
+#include "actors/policy/eigen_policy.h"
+#include "actors/transition.h"
+#include "common/seeding.h"
+#include "unthrottle/config.pb.h"
+#include "unthrottle/messages.pb.h"
+
+namespace unthrottle::actors {
+
+class Collector {
+ public:
+  // actor.envs_per_actor environments of config.env (MakeEnv), each reset to its first
+  // episode. Throws std::invalid_argument on an unknown environment or one whose spaces
+  // disagree with config.env.obs_dim / act_dim where those are set.
+  Collector(const config::RunConfig& config, uint32_t actor_id);
+  // The same with environments made by the caller (one spec for all), e.g. in tests.
+  Collector(std::vector<std::unique_ptr<Env>> envs, const config::RunConfig& config,
+            uint32_t actor_id);
+
+  const EnvSpec& spec() const { return spec_; }
+  int num_envs() const { return static_cast<int>(slots_.size()); }
+  // Environment steps taken, counting from ResumeAt's value.
+  uint64_t steps() const { return steps_; }
+  // Transitions held back in blame windows, over all environments.
+  int held() const;
+
+  // A restarted actor: its earlier `steps` are already in the replay table, so the count
+  // (TransitionBatch.actor_steps, EpisodeSummary.total_steps) goes on from there.
+  void ResumeAt(uint64_t steps) { steps_ = steps; }
+
+  // Steps `count` (1..K) environments one step each: round-robin, starting where the last
+  // step stopped, so a step of fewer than K (credit left < K) does not favour low indices.
+  // `policy` is evaluated once for all K current observations; each stepped environment
+  // records its mean action tanh(mu) and version. The first `uniform` (0..count) of the
+  // stepped environments act uniformly in [-1, 1]^A (warm-up), the others sample
+  // tanh(mu + std * noise). Appends the transitions that leave the blame windows to `out`
+  // and writes the summaries of the episodes that ended into `ended` (cleared first); an
+  // environment whose episode ended starts its next one. Throws std::invalid_argument on
+  // bad counts or a policy of other spaces.
+  void Step(EigenPolicy& policy, int count, int uniform, msg::TransitionBatch& out,
+            std::vector<msg::EpisodeSummary>& ended);
+
+  // Empties every blame window into `out` with blame 0 (episodes cut short when the actor
+  // stops; they did not fail). Their episodes go on if stepped again.
+  void ReleaseHeld(msg::TransitionBatch& out);
+
+ private:
+  struct Slot {
+    std::unique_ptr<Env> env;
+    Rng episode_seeds;
+    BlameWindow window;
+    uint64_t episode_id = 0;
+    uint32_t step_in_episode = 0;
+    double train_return = 0;
+    double score = 0;
+  };
+
+  void StartEpisode(int index);
+
+  uint32_t actor_id_;
+  EnvSpec spec_;
+  Rng policy_rng_;
+  std::vector<Slot> slots_;
+  uint64_t next_episode_id_ = 0;  // this actor's episodes, numbered in the order they start
+  uint64_t steps_ = 0;
+  int next_env_ = 0;  // where the next step's round-robin starts
+  // K x obs_dim current observations and K x act_dim policy outputs, row-major.
+  std::vector<float> obs_, noise_, action_, mean_action_;
+  Transition transition_;
+};
+
+}  // namespace unthrottle::actors

@@ -1,0 +1,78 @@
+#include "actors/envs/toy/double_integrator.h"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+#include "common/seeding.h"
+
+namespace unthrottle::actors {
+
+DoubleIntegrator::DoubleIntegrator(const config::EnvConfig& config) {
+  if (config.max_episode_steps() < 0) {
+    throw std::invalid_argument("env.max_episode_steps: must be >= 0 for double_integrator (got " +
+                                std::to_string(config.max_episode_steps()) + ")");
+  }
+  spec_.name = "double_integrator";
+  spec_.obs_dim = 2;
+  spec_.act_dim = 1;
+  spec_.max_episode_steps =
+      config.max_episode_steps() > 0 ? config.max_episode_steps() : kDefaultMaxSteps;
+  spec_.has_failures = false;
+}
+
+double DoubleIntegrator::Potential(double x, double v) {
+  return -2.0 * (std::abs(x) + std::abs(v));
+}
+
+void DoubleIntegrator::Start(double x, double v, float* obs) {
+  x_ = x;
+  v_ = v;
+  steps_ = 0;
+  done_ = false;
+  obs[0] = static_cast<float>(x_);
+  obs[1] = static_cast<float>(v_);
+}
+
+void DoubleIntegrator::Reset(uint64_t seed, float* obs) {
+  Rng rng(seed);
+  const double x = rng.Uniform(-1.0, 1.0);
+  const double v = rng.Uniform(-0.5, 0.5);
+  Start(x, v, obs);
+}
+
+void DoubleIntegrator::ResetEvaluation(int index, float* obs) {
+  if (index < 0 || index >= EvaluationEpisodes()) {
+    throw std::out_of_range("double_integrator: evaluation episode " + std::to_string(index) +
+                            " is outside [0, 44)");
+  }
+  // Grid cell 22 = (x index 4, v index 2) is the origin, which is left out.
+  const int cell = index < 22 ? index : index + 1;
+  Start(-1.0 + 0.25 * (cell / 5), -0.5 + 0.25 * (cell % 5), obs);
+}
+
+StepResult DoubleIntegrator::Step(const float* action, float* next_obs) {
+  if (done_) throw std::logic_error("double_integrator: Step after the end of an episode");
+  if (!std::isfinite(action[0])) {
+    throw std::invalid_argument("double_integrator: non-finite action " +
+                                std::to_string(action[0]));
+  }
+  const double a = std::clamp(static_cast<double>(action[0]), -1.0, 1.0);
+  const double potential = Potential(x_, v_);
+  v_ += a * kDt;
+  x_ += v_ * kDt;
+  ++steps_;
+
+  StepResult result;
+  result.reward = static_cast<float>(-1.0 + (kGamma * Potential(x_, v_) - potential));
+  result.score = -1.0;
+  result.terminated = std::abs(x_) < kGoal && std::abs(v_) < kGoal;
+  result.truncated = !result.terminated && steps_ >= spec_.max_episode_steps;
+  done_ = result.terminated || result.truncated;
+  next_obs[0] = static_cast<float>(x_);
+  next_obs[1] = static_cast<float>(v_);
+  return result;
+}
+
+}  // namespace unthrottle::actors

@@ -1,0 +1,83 @@
+#include "common/role_main.h"
+
+#include <CLI/CLI.hpp>
+#include <signal.h>
+#include <spdlog/spdlog.h>
+
+#include <atomic>
+#include <iostream>
+
+#include "common/run_config.h"
+
+namespace unthrottle {
+namespace {
+
+std::atomic<bool> g_stop{false};
+std::atomic<bool> g_signalled{false};
+
+void OnSignal(int) {
+  g_signalled = true;
+  g_stop = true;
+}
+
+std::string Substitute(std::string text, const std::string& key, const std::string& value) {
+  for (size_t at = text.find(key); at != std::string::npos; at = text.find(key, at))
+    text.replace(at, key.size(), value);
+  return text;
+}
+
+}  // namespace
+
+bool StoppedBySignal() { return g_signalled.load(); }
+
+int RoleMain(int argc, char** argv, const std::string& role, const std::string& sender,
+             const std::function<void(const RoleContext&, const RoleArgs&)>& run) {
+  CLI::App app{"unthrottle " + role + " role (normally started by `unthrottle run`)"};
+  RoleArgs args;
+  app.add_option("--config", args.config_path, "resolved run config (the run folder's config.txtpb)")
+      ->required()
+      ->check(CLI::ExistingFile);
+  app.add_option("--run-dir", args.run_dir, "run folder")->required();
+  if (role == "actor") app.add_option("--actor-id", args.actor_id, "this actor's index")->required();
+  if (role == "replay")
+    app.add_flag("--restore", args.restore, "resume from the newest complete snapshot");
+  CLI11_PARSE(app, argc, argv);
+
+  config::RunConfig config;
+  try {
+    config = LoadRunConfig(args.config_path.string());
+    if (config.run_id().empty() || !config.env().has_obs_dim() || !config.env().has_act_dim())
+      throw ConfigError(args.config_path.string() +
+                        ": run_id, env.obs_dim and env.act_dim must be set (use the run "
+                        "folder's config.txtpb written by `unthrottle run`)");
+  } catch (const ConfigError& error) {
+    std::cerr << role << ": " << error.what() << "\n";
+    return 2;
+  }
+
+  struct sigaction action {};
+  action.sa_handler = OnSignal;
+  sigemptyset(&action.sa_mask);
+  sigaction(SIGINT, &action, nullptr);
+  sigaction(SIGTERM, &action, nullptr);
+
+  try {
+    wire::ParticipantOptions options;
+    options.run_id = config.run_id();
+    options.sender = Substitute(sender, "{id}", std::to_string(args.actor_id));
+    options.profile = config.dds().profile();
+    options.peers.assign(config.dds().peers().begin(), config.dds().peers().end());
+    options.domain_id = config.dds().domain_id();
+    wire::Participant participant(options);
+    RoleContext context{config, participant, args.run_dir, g_stop};
+    spdlog::info("{}: run {} started", options.sender, config.run_id());
+    run(context, args);
+    spdlog::info("{}: done", options.sender);
+  } catch (const std::exception& error) {
+    spdlog::error("{}: {}", role, error.what());
+    return 1;
+  }
+  return 0;
+}
+
+}  // namespace unthrottle

@@ -1,0 +1,25 @@
+<?xml version="1.0" encoding="UTF-8"?>
+<!-- One run across several machines over UDP: unicast discovery only (many networks, cloud
+     ones especially, drop multicast). The hosts come from ParticipantOptions.peers (the run
+     config's dds.peers): list every host of the run, this one included, by an address on
+     the network interface Cyclone picks. -->
+<CycloneDDS xmlns="https://cdds.io/config">
+  <Domain id="any">
+    <General>
+      <Interfaces>
+        <NetworkInterface autodetermine="true"/>
+      </Interfaces>
+      <AllowMulticast>false</AllowMulticast>
+    </General>
+    <Discovery>
+      <ParticipantIndex>auto</ParticipantIndex>
+      <!-- Every role process (and every run in a process) on a host takes one index; peers
+           are probed at each index up to this one, on every listed host. -->
+      <MaxAutoParticipantIndex>119</MaxAutoParticipantIndex>
+    </Discovery>
+    <Internal>
+      <SocketReceiveBufferSize min="default" max="4MiB"/>
+      <SocketSendBufferSize min="default" max="4MiB"/>
+    </Internal>
+  </Domain>
+</CycloneDDS>

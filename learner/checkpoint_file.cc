@@ -1,0 +1,86 @@
+#include "learner/checkpoint_file.h"
+
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstring>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+namespace unthrottle::learner {
+namespace {
+
+std::string ErrnoText() { return std::strerror(errno); }
+
+// Writes all of `data` to a new file and flushes it to the disk.
+void WriteDurably(const std::filesystem::path& path, const std::string& data) {
+  const int fd = ::open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  if (fd < 0) throw CheckpointError(path.string() + ": cannot create: " + ErrnoText());
+  size_t written = 0;
+  while (written < data.size()) {
+    const ssize_t n = ::write(fd, data.data() + written, data.size() - written);
+    if (n < 0) {
+      if (errno == EINTR) continue;
+      const std::string error = ErrnoText();
+      ::close(fd);
+      throw CheckpointError(path.string() + ": cannot write: " + error);
+    }
+    written += static_cast<size_t>(n);
+  }
+  if (::fsync(fd) != 0) {
+    const std::string error = ErrnoText();
+    ::close(fd);
+    throw CheckpointError(path.string() + ": cannot flush: " + error);
+  }
+  if (::close(fd) != 0) throw CheckpointError(path.string() + ": cannot close: " + ErrnoText());
+}
+
+}  // namespace
+
+void WriteCheckpointFile(const ckpt::Checkpoint& checkpoint, const std::filesystem::path& path) {
+  std::string data;
+  if (!checkpoint.SerializeToString(&data))
+    throw CheckpointError(path.string() + ": checkpoint does not serialise");
+  const std::filesystem::path folder =
+      path.has_parent_path() ? path.parent_path() : std::filesystem::path(".");
+  std::error_code error;
+  std::filesystem::create_directories(folder, error);
+  if (error) throw CheckpointError(folder.string() + ": cannot create folder: " + error.message());
+  std::filesystem::path temporary = path;
+  temporary += ".tmp-" + std::to_string(::getpid());
+  try {
+    WriteDurably(temporary, data);
+  } catch (...) {
+    std::filesystem::remove(temporary, error);
+    throw;
+  }
+  if (::rename(temporary.c_str(), path.c_str()) != 0) {
+    const std::string text = ErrnoText();
+    std::filesystem::remove(temporary, error);
+    throw CheckpointError(path.string() + ": cannot rename the written file into place: " + text);
+  }
+  // The rename itself is durable only once the folder is.
+  const int dir = ::open(folder.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+  if (dir >= 0) {
+    ::fsync(dir);
+    ::close(dir);
+  }
+}
+
+ckpt::Checkpoint ReadCheckpointFile(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw CheckpointError(path.string() + ": cannot open checkpoint file");
+  std::ostringstream data;
+  data << in.rdbuf();
+  if (in.bad()) throw CheckpointError(path.string() + ": cannot read checkpoint file");
+  ckpt::Checkpoint checkpoint;
+  if (!checkpoint.ParseFromString(data.str()))
+    throw CheckpointError(path.string() + ": not a learner checkpoint (does not parse)");
+  if (checkpoint.format_version() == 0)
+    throw CheckpointError(path.string() + ": not a learner checkpoint (no format version)");
+  return checkpoint;
+}
+
+}  // namespace unthrottle::learner

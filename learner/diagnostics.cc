@@ -1,0 +1,51 @@
+#include "learner/diagnostics.h"
+
+namespace unthrottle::learner {
+
+void DiagnosticsAggregator::Add(const UpdateDiagnostics& update) {
+  ++count_;
+  alpha_ += update.alpha;
+  actor_loss_ += update.actor_loss;
+  critic_loss_ += update.critic_loss;
+  alpha_loss_ += update.alpha_loss;
+  if (dims_.size() < update.dims.size()) dims_.resize(update.dims.size());
+  for (size_t d = 0; d < update.dims.size(); ++d) {
+    const DimDiagnostics& dim = update.dims[d];
+    DimSums& sums = dims_[d];
+    sums.sat_frac += dim.sat_frac;
+    if (!update.bypass) continue;
+    sums.mask_frac += dim.mask_frac;
+    sums.masked += dim.masked;
+    sums.w += dim.w_mean * dim.masked;
+    sums.w_abs += dim.w_abs * dim.masked;
+    sums.into_wall += dim.into_wall_frac * dim.masked;
+  }
+  if (update.bypass) {
+    ++bypass_count_;
+    ratio_ += update.bypass_grad_ratio;
+  }
+}
+
+void DiagnosticsAggregator::Flush(google::protobuf::Map<std::string, double>& values) {
+  if (count_ > 0) {
+    values["alpha"] = alpha_ / count_;
+    values["actor_loss"] = actor_loss_ / count_;
+    values["critic_loss"] = critic_loss_ / count_;
+    values["alpha_loss"] = alpha_loss_ / count_;
+    for (size_t d = 0; d < dims_.size(); ++d) {
+      const DimSums& sums = dims_[d];
+      const std::string suffix = "/" + std::to_string(d);
+      values["sat_frac" + suffix] = sums.sat_frac / count_;
+      if (bypass_count_ == 0) continue;
+      values["mask_frac" + suffix] = sums.mask_frac / bypass_count_;
+      if (sums.masked == 0) continue;
+      values["w_mean" + suffix] = sums.w / sums.masked;
+      values["w_abs" + suffix] = sums.w_abs / sums.masked;
+      values["into_wall_frac" + suffix] = sums.into_wall / sums.masked;
+    }
+    if (bypass_count_ > 0) values["bypass_grad_ratio"] = ratio_ / bypass_count_;
+  }
+  *this = DiagnosticsAggregator();
+}
+
+}  // namespace unthrottle::learner

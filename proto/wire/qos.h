@@ -1,0 +1,32 @@
+#pragma once
+// The DDS QoS of each TopicKind (topics.h says what each promises). Readers and writers of
+// one topic get matching QoS; every publisher and subscriber lives in the run's partition.
+
+#include <dds/dds.h>
+
+#include <memory>
+#include <string>
+
+#include "proto/wire/topics.h"
+
+namespace unthrottle::wire {
+
+struct QosDeleter {
+  void operator()(dds_qos_t* qos) const { dds_delete_qos(qos); }
+};
+using Qos = std::unique_ptr<dds_qos_t, QosDeleter>;
+
+// Reliable with `topic.max_blocking`; kLatestState: transient-local, keep-last 1 and a
+// durability service of keep-last 1; kData: volatile, keep-all. A keep-all writer is bounded
+// by Cyclone's writer-history watermarks (bytes not yet acknowledged, Internal/Watermarks in
+// the profile) and, through acknowledgements, by its readers' resource limits.
+Qos WriterQos(const TopicSpec& topic);
+
+// Reliable; kLatestState: transient-local, keep-last 1; kData: volatile, keep-all, at most
+// `topic.max_samples` samples held.
+Qos ReaderQos(const TopicSpec& topic);
+
+// Publisher and subscriber QoS: the one partition named `partition` (the run id).
+Qos PartitionQos(const std::string& partition);
+
+}  // namespace unthrottle::wire

@@ -1,0 +1,41 @@
+#pragma once
+// Waiting on several subscribers at once: a role that serves more than one topic blocks here
+// instead of polling each in turn.
+
+#include <dds/dds.h>
+
+#include <chrono>
+#include <cstddef>
+#include <vector>
+
+#include "proto/wire/participant.h"
+
+namespace unthrottle::wire {
+
+class WaitSet {
+ public:
+  // Throws WireError if DDS refuses the waitset.
+  explicit WaitSet(Participant& participant);
+  ~WaitSet();
+  WaitSet(const WaitSet&) = delete;
+  WaitSet& operator=(const WaitSet&) = delete;
+
+  // Watches a subscriber (anything with reader()), which must outlive this WaitSet or be
+  // detached by destroying it. Returns its index among those attached: 0, 1, ...
+  template <class Subscriber>
+  size_t Attach(const Subscriber& subscriber) {
+    return AttachReader(subscriber.reader());
+  }
+  size_t AttachReader(dds_entity_t reader);
+
+  // Blocks until at least one attached subscriber holds samples (valid or not: Poll may
+  // still find nothing valid) or `timeout` passes. Returns the indices of those holding
+  // samples, in attach order; empty on timeout.
+  std::vector<size_t> Wait(std::chrono::nanoseconds timeout);
+
+ private:
+  dds_entity_t waitset_ = 0;
+  std::vector<dds_entity_t> conditions_;
+};
+
+}  // namespace unthrottle::wire

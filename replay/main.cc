@@ -1,0 +1,16 @@
+// unthrottle-replay --config <resolved run config> --run-dir <dir> [--restore]
+
+#include "common/role_main.h"
+#include "replay/replay_service.h"
+
+int main(int argc, char** argv) {
+  return unthrottle::RoleMain(
+      argc, argv, "replay", "replay",
+      [](const unthrottle::RoleContext& context, const unthrottle::RoleArgs& args) {
+        unthrottle::replay::ReplayServiceOptions options;
+        options.restore = args.restore;
+        // Here only SIGINT/SIGTERM set context.stop: snapshot so that --restore can resume.
+        options.snapshot_on_stop = true;
+        unthrottle::replay::ReplayService(context, options).Run();
+      });
+}

@@ -1,0 +1,104 @@
+#pragma once
+// Everything the replay decides, without the wire: which transition batches enter the table,
+// which sample requests are served and with what, and what credit each actor holds. The
+// replay service feeds it what arrives and publishes what it returns; snapshots save and
+// restore it.
+//
+// Per-actor sequence: TransitionBatch.actor_steps is the number of steps the actor had taken
+// when it sent the batch, and an actor never sends more transitions than it took (it may hold
+// some back for a while: blame windows). So a batch that would leave more transitions of its
+// actor stored than actor_steps, inserted_i + count > actor_steps, repeats transitions already
+// stored: an actor restarted from a credit older than its last batch, or a batch sent twice.
+// It is rejected whole as a duplicate; the count of stored transitions per actor
+// (RateLimiter::actor_inserted) is the per-writer sequence that snapshots keep. A batch is
+// stored whole or not at all.
+//
+// Cost: Admit O(count * (obs_dim + act_dim)); AddRequest O(log P) with P pending requests;
+// ServeNext O(batch_size * (obs_dim + act_dim) + N log N). Not thread-safe.
+
+#include <cstdint>
+#include <map>
+#include <optional>
+#include <string>
+
+#include "replay/batch_validation.h"
+#include "replay/rate_limiter.h"
+#include "replay/table.h"
+#include "unthrottle/config.pb.h"
+#include "unthrottle/messages.pb.h"
+
+namespace unthrottle::replay {
+
+// Requests for more rows than this are refused (a corrupt or hostile batch_size would
+// otherwise allocate without bound).
+inline constexpr uint32_t kMaxSampleBatchSize = 1 << 20;
+
+struct ReplayCounters {
+  uint64_t accepted_batches = 0;
+  uint64_t rejected_batches = 0;   // failed ValidateBatch or would pass total_steps
+  uint64_t duplicate_batches = 0;  // repeated transitions already stored
+  uint64_t rejected_requests = 0;  // request_index 0, or batch_size 0 or too large
+  uint64_t stale_requests = 0;     // an index already served or already pending
+};
+
+enum class Admission { kInserted, kRejected, kDuplicate };
+
+struct AdmitResult {
+  Admission admission;
+  std::string reason;  // empty when inserted
+};
+
+class ReplayCore {
+ public:
+  // What changes besides the table; with it, all a snapshot must keep.
+  struct State {
+    RateLimiter::State limiter;
+    ReplayCounters counters;
+    std::map<uint64_t, uint32_t> pending_requests;  // request_index -> batch_size
+    uint64_t last_served_index = 0;
+  };
+
+  // The table, sampler seed, batch spec and rate limiter of the run: replay.*, env.obs_dim/
+  // act_dim, actor.num_actors/envs_per_actor, total_steps, seed. Throws std::invalid_argument
+  // naming the field when env.obs_dim or env.act_dim is unset or the options are unusable.
+  explicit ReplayCore(const config::RunConfig& config);
+
+  // Validates the batch and the actor's step sequence, then inserts it whole, or returns why
+  // not (the reason names the field and row, or the steps). Never modifies stored rows of a
+  // batch it refuses.
+  AdmitResult Admit(const msg::TransitionBatch& batch);
+
+  // Queues a request for ServeNext; counts one learner wait when it cannot be served at once.
+  // Returns the reason when refused (and counts it).
+  std::optional<std::string> AddRequest(const msg::SampleRequest& request);
+
+  // Serves the lowest pending request if the rate limiter allows it now: fills `out` (rows
+  // from the sampler, env_steps = inserted_total) and returns true; otherwise false and
+  // `out` untouched. Serving may raise actors' credit.
+  bool ServeNext(msg::SampleBatch* out);
+
+  // The credit message for one actor (< num_actors) as things stand.
+  msg::Credit CreditFor(uint32_t actor_id) const;
+
+  const Table& table() const { return table_; }
+  Table& mutable_table() { return table_; }
+  const RateLimiter& limiter() const { return limiter_; }
+  const ReplayCounters& counters() const { return counters_; }
+  size_t pending_requests() const { return pending_.size(); }
+  uint32_t num_actors() const { return limiter_.options().num_actors; }
+
+  State state() const;
+  // Replaces everything but the table (snapshot restore). Throws std::invalid_argument when
+  // the limiter state does not fit this run (RateLimiter::Restore).
+  void Restore(const State& state);
+
+ private:
+  BatchSpec spec_;
+  Table table_;
+  RateLimiter limiter_;
+  ReplayCounters counters_;
+  std::map<uint64_t, uint32_t> pending_;
+  uint64_t last_served_index_ = 0;
+};
+
+}  // namespace unthrottle::replay

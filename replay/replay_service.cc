@@ -1,0 +1,294 @@
+#include "replay/replay_service.h"
+
+#include <spdlog/spdlog.h>
+
+#include <algorithm>
+#include <utility>
+
+#include "proto/wire/error.h"
+#include "proto/wire/topics.h"
+#include "replay/snapshot.h"
+
+namespace unthrottle::replay {
+namespace {
+
+using std::chrono::milliseconds;
+
+constexpr auto kCreditRepublish = milliseconds(200);
+constexpr auto kStatsEvery = milliseconds(1000);
+constexpr auto kReaderWait = std::chrono::seconds(10);
+constexpr auto kReaderLogEvery = std::chrono::seconds(1);
+// The longest the loop sleeps on the wait set: it bounds how late ctx.stop is noticed.
+constexpr auto kMaxIdle = milliseconds(10);
+// Messages taken from one topic before looking at the others.
+constexpr int kDrainLimit = 64;
+// Rejections are logged in full this many times per kind, then every kLogEvery-th.
+constexpr uint64_t kLogFirst = 20;
+constexpr uint64_t kLogEvery = 1000;
+
+bool ShouldLog(uint64_t count) { return count <= kLogFirst || count % kLogEvery == 0; }
+
+bool SameCredit(const msg::Credit& a, const msg::Credit& b) {
+  return a.max_actor_steps() == b.max_actor_steps() && a.inserted_total() == b.inserted_total() &&
+         a.actor_inserted() == b.actor_inserted() && a.budget_exhausted() == b.budget_exhausted();
+}
+
+double WallTimeS() {
+  return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
+}
+
+ReplayCore MakeCore(const RoleContext& context, const ReplayServiceOptions& options) {
+  if (options.restore) {
+    const std::filesystem::path snapshots_dir = SnapshotsDir(context.run_dir);
+    if (std::optional<RestoredReplay> restored = RestoreNewest(snapshots_dir, context.config)) {
+      const ReplayCore& core = restored->core;
+      spdlog::info("replay: restored {} ({} rows, {} transitions, {} requests served)",
+                   restored->snapshot.string(), core.table().size(),
+                   core.limiter().inserted_total(), core.limiter().served());
+      return std::move(restored->core);
+    }
+    spdlog::warn("replay: --restore, but no complete snapshot in {}; starting empty",
+                 snapshots_dir.string());
+  }
+  return ReplayCore(context.config);
+}
+
+}  // namespace
+
+ReplayService::ReplayService(const RoleContext& context, ReplayServiceOptions options)
+    : context_(context),
+      options_(options),
+      core_(MakeCore(context, options)),
+      transitions_(context.participant, wire::kTransitionsTopic),
+      requests_(context.participant, wire::kSampleRequestsTopic),
+      control_(context.participant, wire::kControlTopic),
+      batches_(context.participant, wire::kSampleBatchesTopic),
+      credit_(context.participant, wire::kCreditTopic),
+      stats_(context.participant, wire::kStatsTopic),
+      waitset_(context.participant),
+      last_credit_(core_.num_actors()) {
+  credit_gate_.expected = static_cast<int>(core_.num_actors());
+  waitset_.Attach(transitions_);
+  waitset_.Attach(requests_);
+  waitset_.Attach(control_);
+}
+
+void ReplayService::Run() {
+  const Clock::time_point start = Clock::now();
+  for (ReaderGate* gate : {&batches_gate_, &credit_gate_}) {
+    gate->deadline = start + kReaderWait;
+    gate->next_log = start + kReaderLogEvery;
+  }
+  next_credit_republish_ = start + kCreditRepublish;
+  Clock::time_point next_stats = start + kStatsEvery;
+  const double snapshot_every_s = context_.config.replay().snapshot_every_s();
+  const auto snapshot_every =
+      std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(snapshot_every_s));
+  Clock::time_point next_snapshot = start + snapshot_every;
+
+  spdlog::info(
+      "replay: serving (capacity {}, learning_starts {}, updates_per_step {}, "
+      "max_step_lead {}, total_steps {}, {} actors)",
+      core_.table().capacity(), core_.limiter().options().learning_starts,
+      core_.limiter().options().updates_per_step, core_.limiter().options().max_step_lead,
+      core_.limiter().options().total_steps, core_.num_actors());
+  for (;;) {
+    if (context_.stop.load()) {
+      if (options_.snapshot_on_stop) TakeSnapshot("on the way out");
+      PublishStats();
+      spdlog::info("replay: stopped by the host");
+      return;
+    }
+    Clock::time_point wake = std::min(next_credit_republish_, next_stats);
+    if (snapshot_every_s > 0) wake = std::min(wake, next_snapshot);
+    const Clock::duration idle =
+        std::clamp<Clock::duration>(wake - Clock::now(), Clock::duration::zero(), kMaxIdle);
+    if (ReceiveOnce(idle)) {
+      PublishStats();
+      spdlog::info("replay: stopped by Control STOP");
+      return;
+    }
+    ServeReady();
+    const Clock::time_point now = Clock::now();
+    PublishCredits(now);
+    if (now >= next_stats) {
+      PublishStats();
+      next_stats = now + kStatsEvery;
+    }
+    if (snapshot_every_s > 0 && now >= next_snapshot) {
+      TakeSnapshot("periodic");
+      next_snapshot = Clock::now() + snapshot_every;
+    }
+  }
+}
+
+bool ReplayService::ReceiveOnce(Clock::duration idle) {
+  bool received = false;
+  for (int i = 0; i < kDrainLimit; ++i) {
+    std::optional<wire::Received<msg::TransitionBatch>> batch = transitions_.Poll();
+    if (!batch) break;
+    HandleBatch(*batch);
+    received = true;
+  }
+  for (int i = 0; i < kDrainLimit; ++i) {
+    std::optional<wire::Received<msg::SampleRequest>> request = requests_.Poll();
+    if (!request) break;
+    HandleRequest(*request);
+    received = true;
+  }
+  while (std::optional<wire::Received<msg::Control>> control = control_.Poll()) {
+    if (HandleControl(control->message)) return true;
+    received = true;
+  }
+  if (!received) waitset_.Wait(idle);
+  return false;
+}
+
+void ReplayService::HandleBatch(const wire::Received<msg::TransitionBatch>& received) {
+  const AdmitResult result = core_.Admit(received.message);
+  const ReplayCounters& counters = core_.counters();
+  switch (result.admission) {
+    case Admission::kInserted:
+      ServeReady();
+      return;
+    case Admission::kRejected:
+      if (ShouldLog(counters.rejected_batches)) {
+        spdlog::warn("replay: rejected transitions batch #{} from {} (rejection {}): {}",
+                     received.sequence, received.sender, counters.rejected_batches, result.reason);
+      }
+      return;
+    case Admission::kDuplicate:
+      if (ShouldLog(counters.duplicate_batches)) {
+        spdlog::warn("replay: duplicate transitions batch #{} from {} (duplicate {}): {}",
+                     received.sequence, received.sender, counters.duplicate_batches, result.reason);
+      }
+      return;
+  }
+}
+
+void ReplayService::HandleRequest(const wire::Received<msg::SampleRequest>& received) {
+  if (std::optional<std::string> problem = core_.AddRequest(received.message)) {
+    const ReplayCounters& counters = core_.counters();
+    if (ShouldLog(counters.rejected_requests + counters.stale_requests))
+      spdlog::warn("replay: ignored a sample request from {}: {}", received.sender, *problem);
+    return;
+  }
+  ServeReady();
+}
+
+bool ReplayService::HandleControl(const msg::Control& control) {
+  switch (control.command()) {
+    case msg::Control::COMMAND_STOP:
+      return true;
+    case msg::Control::COMMAND_SNAPSHOT:
+      TakeSnapshot("requested");
+      return false;
+    default:
+      return false;
+  }
+}
+
+bool ReplayService::GateOpen(ReaderGate& gate, int matched, Clock::time_point now) {
+  if (gate.open) return true;
+  if (matched >= gate.expected) {
+    gate.open = true;
+  } else if (now >= gate.deadline) {
+    spdlog::warn("replay: {} of {} {} readers matched after {} s; publishing anyway", matched,
+                 gate.expected, gate.topic,
+                 std::chrono::duration_cast<std::chrono::seconds>(kReaderWait).count());
+    gate.open = true;
+  } else if (now >= gate.next_log) {
+    spdlog::info("replay: waiting for {} readers: {} of {} matched", gate.topic, matched,
+                 gate.expected);
+    gate.next_log = now + kReaderLogEvery;
+  }
+  return gate.open;
+}
+
+void ReplayService::ServeReady() {
+  if (!batches_gate_.open && !GateOpen(batches_gate_, batches_.MatchedReaders(), Clock::now()))
+    return;
+  while (core_.ServeNext(&batch_)) {
+    try {
+      batches_.Publish(batch_);
+    } catch (const wire::WireError& error) {
+      ++publish_failures_;
+      spdlog::error("replay: sample batch {} not published: {}", batch_.request_index(),
+                    error.what());
+    }
+  }
+}
+
+void ReplayService::PublishCredits(Clock::time_point now) {
+  if (!credit_gate_.open && !GateOpen(credit_gate_, credit_.MatchedReaders(), now)) return;
+  const bool republish = now >= next_credit_republish_;
+  if (republish) next_credit_republish_ = now + kCreditRepublish;
+  for (uint32_t actor = 0; actor < core_.num_actors(); ++actor) {
+    std::optional<msg::Credit>& last = last_credit_[actor];
+    msg::Credit credit = core_.CreditFor(actor);
+    if (last && SameCredit(*last, credit) && !republish) continue;
+    try {
+      credit_.Publish(credit);
+      last = std::move(credit);
+    } catch (const wire::WireError& error) {
+      ++publish_failures_;
+      spdlog::error("replay: credit for actor {} not published: {}", actor, error.what());
+    }
+  }
+}
+
+void ReplayService::PublishStats() {
+  const RateLimiter& limiter = core_.limiter();
+  const ReplayCounters& counters = core_.counters();
+  msg::Stats stats;
+  stats.set_role("replay");
+  stats.set_wall_time_s(WallTimeS());
+  auto& values = *stats.mutable_values();
+  values["size"] = static_cast<double>(core_.table().size());
+  values["capacity"] = static_cast<double>(core_.table().capacity());
+  values["inserted_total"] = static_cast<double>(limiter.inserted_total());
+  values["rows_inserted"] = static_cast<double>(core_.table().cursor().rows_inserted);
+  values["served"] = static_cast<double>(limiter.served());
+  values["pending_requests"] = static_cast<double>(core_.pending_requests());
+  values["measured_ratio"] = limiter.MeasuredRatio();
+  values["lead"] = limiter.Lead();
+  values["allowance"] = static_cast<double>(limiter.Allowance());
+  values["granted_total"] = static_cast<double>(limiter.granted_total());
+  values["budget_exhausted"] = limiter.budget_exhausted() ? 1.0 : 0.0;
+  values["learner_waits"] = static_cast<double>(limiter.learner_waits());
+  values["actor_waits"] = static_cast<double>(limiter.actor_waits());
+  values["accepted_batches"] = static_cast<double>(counters.accepted_batches);
+  values["rejected_batches"] = static_cast<double>(counters.rejected_batches);
+  values["duplicate_batches"] = static_cast<double>(counters.duplicate_batches);
+  values["rejected_requests"] = static_cast<double>(counters.rejected_requests);
+  values["stale_requests"] = static_cast<double>(counters.stale_requests);
+  values["transitions_gaps"] = static_cast<double>(transitions_.stats().gaps);
+  values["transitions_rejected_envelopes"] = static_cast<double>(transitions_.stats().rejected());
+  values["requests_gaps"] = static_cast<double>(requests_.stats().gaps);
+  values["requests_rejected_envelopes"] = static_cast<double>(requests_.stats().rejected());
+  values["snapshots"] = static_cast<double>(snapshots_taken_);
+  values["snapshot_failures"] = static_cast<double>(snapshot_failures_);
+  values["publish_failures"] = static_cast<double>(publish_failures_);
+  try {
+    stats_.Publish(stats);
+  } catch (const wire::WireError& error) {
+    ++publish_failures_;
+    spdlog::warn("replay: stats not published: {}", error.what());
+  }
+}
+
+void ReplayService::TakeSnapshot(const char* why) {
+  const Clock::time_point start = Clock::now();
+  try {
+    const std::filesystem::path folder = WriteSnapshot(core_, SnapshotsDir(context_.run_dir));
+    ++snapshots_taken_;
+    spdlog::info("replay: snapshot ({}) {} of {} rows, {} transitions in {:.3f} s", why,
+                 folder.string(), core_.table().size(), core_.limiter().inserted_total(),
+                 std::chrono::duration<double>(Clock::now() - start).count());
+  } catch (const SnapshotError& error) {
+    ++snapshot_failures_;
+    spdlog::error("replay: snapshot ({}) failed: {}", why, error.what());
+  }
+}
+
+}  // namespace unthrottle::replay

@@ -1,0 +1,96 @@
+#pragma once
+// The replay role: ReplayCore on the wire. Takes transition batches and sample requests,
+// publishes sample batches, actors' credit and stats, and snapshots (replay/snapshot.h).
+//
+// Protocol (BRIEF "run protocol"): request k is served once inserted_total >= ls + ceil(k/ups),
+// with env_steps = inserted_total at that moment; each actor's Credit is published whenever
+// it changes and all of them again every 200 ms (a restarted actor learns where it stands);
+// before the first sample batch it waits for 1 matched reader, before the first credit for
+// num_actors, each at most 10 s, logging while it waits. Stats about once per second.
+//
+// Snapshots go to <run_dir>/replay_snapshots/: on Control SNAPSHOT, every
+// replay.snapshot_every_s seconds when positive, and on the way out when ctx.stop ends the run
+// and ReplayServiceOptions::snapshot_on_stop is set. A snapshot that fails is logged and
+// counted; the replay goes on.
+
+#include <chrono>
+#include <cstdint>
+#include <optional>
+#include <vector>
+
+#include "common/role_context.h"
+#include "proto/wire/pubsub.h"
+#include "proto/wire/waitset.h"
+#include "replay/replay_core.h"
+#include "unthrottle/messages.pb.h"
+
+namespace unthrottle::replay {
+
+struct ReplayServiceOptions {
+  // Resume from the newest complete snapshot in <run_dir>/replay_snapshots/ (start empty,
+  // with a warning, when there is none).
+  bool restore = false;
+  // Snapshot when Run returns because ctx.stop was set. The process main sets it: there only
+  // SIGINT/SIGTERM set ctx.stop. A Control STOP (a finished run) never snapshots.
+  bool snapshot_on_stop = false;
+};
+
+class ReplayService {
+ public:
+  // Builds (or restores) the table and creates the endpoints. Throws std::invalid_argument
+  // for a config the table cannot use, SnapshotError when restoring finds snapshots but none
+  // loads, wire::WireError when an endpoint cannot be created.
+  explicit ReplayService(const RoleContext& context, ReplayServiceOptions options = {});
+
+  // Serves until a Control STOP arrives or ctx.stop is set; returns then.
+  void Run();
+
+ private:
+  using Clock = std::chrono::steady_clock;
+
+  // Before the first publish on a topic, waits (without blocking the loop) until its expected
+  // readers are matched or a deadline passes.
+  struct ReaderGate {
+    const char* topic;
+    int expected;
+    Clock::time_point deadline;
+    Clock::time_point next_log;
+    bool open = false;
+  };
+
+  // Handles what is there on the three topics, waiting on them up to `idle` when nothing
+  // is; returns true when a Control STOP arrived.
+  bool ReceiveOnce(Clock::duration idle);
+  void HandleBatch(const wire::Received<msg::TransitionBatch>& received);
+  void HandleRequest(const wire::Received<msg::SampleRequest>& received);
+  // Returns true for STOP.
+  bool HandleControl(const msg::Control& control);
+  void ServeReady();
+  void PublishCredits(Clock::time_point now);
+  void PublishStats();
+  void TakeSnapshot(const char* why);
+  // Whether `gate` is open, opening it when `matched` readers suffice or its deadline passed.
+  bool GateOpen(ReaderGate& gate, int matched, Clock::time_point now);
+
+  const RoleContext& context_;
+  ReplayServiceOptions options_;
+  ReplayCore core_;
+  wire::Subscriber<msg::TransitionBatch> transitions_;
+  wire::Subscriber<msg::SampleRequest> requests_;
+  wire::Subscriber<msg::Control> control_;
+  wire::Publisher<msg::SampleBatch> batches_;
+  wire::Publisher<msg::Credit> credit_;
+  wire::Publisher<msg::Stats> stats_;
+  wire::WaitSet waitset_;
+
+  ReaderGate batches_gate_{"sample_batches", 1, {}, {}};
+  ReaderGate credit_gate_{"credit", 1, {}, {}};
+  std::vector<std::optional<msg::Credit>> last_credit_;
+  Clock::time_point next_credit_republish_;
+  msg::SampleBatch batch_;  // reused for every served request
+  uint64_t snapshots_taken_ = 0;
+  uint64_t snapshot_failures_ = 0;
+  uint64_t publish_failures_ = 0;
+};
+
+}  // namespace unthrottle::replay

@@ -1,0 +1,391 @@
+// The actor role over DDS against a replay and learner in miniature written here: they follow
+// the run protocol's rules for one actor (credit allowance, request service, a weights
+// version per update) so that the actor's side of the protocol can be checked step by step.
+
+#include "actors/actor_service.h"
+
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <exception>
+#include <filesystem>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "common/role_context.h"
+#include "proto/wire/participant.h"
+#include "proto/wire/pubsub.h"
+#include "proto/wire/topics.h"
+#include "tests/actors/policy_test_util.h"
+
+namespace unthrottle::actors {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+using std::chrono::milliseconds;
+using std::chrono::seconds;
+
+std::string UniqueRunId() {
+  static std::atomic<int> counter{0};
+  return "test-actor-" + std::to_string(getpid()) + "-" + std::to_string(counter++);
+}
+
+wire::ParticipantOptions Options(const std::string& run_id, const std::string& sender) {
+  wire::ParticipantOptions options;
+  options.run_id = run_id;
+  options.sender = sender;
+  return options;
+}
+
+// The weights the fake learner publishes after `version` updates: the mean action tells
+// which version acted (tanh(0.01 * version)), and the sample equals the mean (std e^-20).
+msg::PolicyWeights WeightsFor(uint64_t version) {
+  return HeadBiasWeights(/*obs_dim=*/2, /*act_dim=*/1, /*mu_bias=*/0.01f * version,
+                         /*log_std_bias=*/-20.0f, version);
+}
+
+config::RunConfig LockstepConfig() {
+  config::RunConfig config;
+  config.set_run_id(UniqueRunId());
+  config.set_seed(3);
+  config.set_total_steps(40);
+  config.mutable_env()->set_name("double_integrator");
+  config.mutable_env()->set_max_episode_steps(7);
+  config.mutable_env()->set_obs_dim(2);
+  config.mutable_env()->set_act_dim(1);
+  config.mutable_replay()->set_learning_starts(10);
+  config.mutable_replay()->set_updates_per_step(1.0);
+  config.mutable_replay()->set_max_step_lead(1);
+  config.mutable_actor()->set_num_actors(1);
+  config.mutable_actor()->set_envs_per_actor(1);
+  config.mutable_actor()->set_max_weight_lag(0);
+  // Never by size or age: only "before blocking" and "at episode end" send a batch.
+  config.mutable_actor()->set_flush_transitions(1000000);
+  config.mutable_actor()->set_flush_ms(1e6);
+  return config;
+}
+
+// What the fake replay saw.
+struct Record {
+  std::vector<msg::TransitionBatch> batches;
+  std::vector<uint64_t> credit_at_receipt;  // the largest max_actor_steps granted before it
+  std::vector<msg::EpisodeSummary> episodes;
+  uint64_t inserted = 0;
+  bool finished = false;  // the actor's Run returned by itself
+  std::exception_ptr actor_error;
+};
+
+// The replay and learner of one actor, with ups = 1: request k is served at inserted >=
+// ls + k, the learner's update k publishes weights version k at once, and the allowance is
+// G = min(T, ls + served + 1 + L - 1).
+class MiniReplayLearner {
+ public:
+  MiniReplayLearner(wire::Participant& participant, const config::RunConfig& config)
+      : config_(config),
+        transitions_(participant, wire::kTransitionsTopic),
+        episodes_(participant, wire::kEpisodesTopic),
+        weights_(participant, wire::kWeightsTopic),
+        credit_(participant, wire::kCreditTopic) {}
+
+  // Serves until the actor's Run returns or `timeout` passes; `actor_done` says it returned.
+  void Serve(Record& record, const std::atomic<bool>& actor_done, Clock::duration timeout) {
+    const uint64_t ls = config_.replay().learning_starts();
+    const uint64_t total = config_.total_steps();
+    const uint64_t updates = total > ls ? total - ls : 0;
+    weights_.Publish(WeightsFor(0));
+    ASSERT_TRUE(wire::WaitForMatched(credit_, 1, seconds(10)));
+    uint64_t served = 0;
+    uint64_t granted = 0;
+    auto publish_credit = [&] {
+      granted = std::min(total, ls + served + config_.replay().max_step_lead());
+      msg::Credit credit;
+      credit.set_actor_id(0);
+      credit.set_max_actor_steps(granted);
+      credit.set_inserted_total(record.inserted);
+      credit.set_actor_inserted(record.inserted);
+      credit.set_budget_exhausted(granted == total);
+      credit_.Publish(credit);
+    };
+    publish_credit();
+    const Clock::time_point deadline = Clock::now() + timeout;
+    Clock::time_point last_credit = Clock::now();
+    auto insert = [&](const msg::TransitionBatch& batch) {
+      record.batches.push_back(batch);
+      record.credit_at_receipt.push_back(granted);
+      record.inserted += batch.count();
+      while (served < updates && record.inserted >= ls + served + 1) {
+        ++served;
+        weights_.Publish(WeightsFor(served));
+      }
+      publish_credit();
+    };
+    while (!actor_done && Clock::now() < deadline) {
+      while (auto episode = episodes_.Poll()) record.episodes.push_back(episode->message);
+      if (auto batch = transitions_.Take(milliseconds(20))) {
+        insert(batch->message);
+      } else if (Clock::now() - last_credit > milliseconds(200)) {
+        publish_credit();
+        last_credit = Clock::now();
+      }
+    }
+    // What the actor sent last may still be on its way when its Run returned.
+    while (auto batch = transitions_.Take(milliseconds(100))) insert(batch->message);
+    while (auto episode = episodes_.Take(milliseconds(100)))
+      record.episodes.push_back(episode->message);
+  }
+
+ private:
+  const config::RunConfig& config_;
+  wire::Subscriber<msg::TransitionBatch> transitions_;
+  wire::Subscriber<msg::EpisodeSummary> episodes_;
+  wire::Publisher<msg::PolicyWeights> weights_;
+  wire::Publisher<msg::Credit> credit_;
+};
+
+// One actor against the fake, both on their own participants of a fresh run.
+Record RunAgainstFake(const config::RunConfig& config, Clock::duration timeout = seconds(30)) {
+  wire::Participant actor_participant(Options(config.run_id(), "actor/0"));
+  wire::Participant fake_participant(Options(config.run_id(), "fake"));
+  std::atomic<bool> stop{false};
+  const RoleContext context{config, actor_participant, std::filesystem::temp_directory_path(),
+                            stop};
+  Record record;
+  ActorService actor(context, /*actor_id=*/0);
+  MiniReplayLearner fake(fake_participant, config);
+  std::atomic<bool> done{false};
+  std::thread thread([&] {
+    try {
+      actor.Run();
+      record.finished = !stop;
+    } catch (...) {
+      record.actor_error = std::current_exception();
+    }
+    done = true;
+  });
+  fake.Serve(record, done, timeout);
+  stop = true;
+  thread.join();
+  return record;
+}
+
+TEST(ActorServiceTest, LockstepActsWithExactlyTheRequiredPolicyAndNeverExceedsCredit) {
+  const config::RunConfig config = LockstepConfig();
+  const Record record = RunAgainstFake(config);
+  if (record.actor_error) std::rethrow_exception(record.actor_error);
+  ASSERT_TRUE(record.finished) << "Run returns by itself once the budget is exhausted";
+  ASSERT_EQ(record.inserted, 40u);
+
+  uint64_t n = 0;  // global index of the next transition
+  for (size_t b = 0; b < record.batches.size(); ++b) {
+    const msg::TransitionBatch& batch = record.batches[b];
+    EXPECT_EQ(batch.actor_id(), 0u);
+    EXPECT_EQ(batch.obs_dim(), 2u);
+    EXPECT_EQ(batch.act_dim(), 1u);
+    EXPECT_EQ(batch.actor_steps(), n + batch.count()) << "batch " << b;
+    EXPECT_LE(batch.actor_steps(), record.credit_at_receipt[b]) << "batch " << b;
+    for (uint32_t i = 0; i < batch.count(); ++i, ++n) {
+      // Before step n + 1 the actor has sent n: required = max(0, n - ls), and under
+      // lockstep the learner cannot be further.
+      const uint64_t required = n > 10 ? n - 10 : 0;
+      EXPECT_EQ(batch.policy_version(i), required) << "transition " << n;
+      EXPECT_FLOAT_EQ(batch.mean_action(i), std::tanh(0.01f * required)) << "transition " << n;
+      if (n < 10) {
+        EXPECT_NE(batch.action(i), batch.mean_action(i)) << "warm-up is uniform, " << n;
+      } else {
+        EXPECT_NEAR(batch.action(i), batch.mean_action(i), 1e-6) << "policy sample, " << n;
+      }
+      EXPECT_EQ(batch.blame(i), 1.0f);
+    }
+  }
+  // Batches end only at episode ends (7 steps) and before the actor blocks: first after
+  // ls + 1 = 11 steps (the initial credit), then after every step.
+  std::vector<uint32_t> counts;
+  for (const auto& batch : record.batches) counts.push_back(batch.count());
+  std::vector<uint32_t> expected = {7, 4};
+  for (int i = 11; i < 40; ++i) expected.push_back(1);
+  EXPECT_EQ(counts, expected);
+
+  ASSERT_EQ(record.episodes.size(), 5u);  // 40 steps of 7-step episodes
+  for (size_t e = 0; e < record.episodes.size(); ++e) {
+    EXPECT_EQ(record.episodes[e].episode_id(), e);
+    EXPECT_EQ(record.episodes[e].length(), 7u);
+    EXPECT_DOUBLE_EQ(record.episodes[e].score(), -7.0);
+    EXPECT_TRUE(record.episodes[e].truncated());
+    EXPECT_EQ(record.episodes[e].total_steps(), 7 * (e + 1));
+  }
+}
+
+TEST(ActorServiceTest, LockstepIsBitIdenticalAcrossRuns) {
+  config::RunConfig config = LockstepConfig();
+  const Record first = RunAgainstFake(config);
+  config.set_run_id(UniqueRunId());
+  const Record second = RunAgainstFake(config);
+  ASSERT_EQ(first.inserted, 40u);
+  auto counts = [](const Record& record) {
+    std::string text;
+    for (const auto& batch : record.batches) text += std::to_string(batch.count()) + " ";
+    return text;
+  };
+  ASSERT_EQ(first.batches.size(), second.batches.size()) << counts(first) << "\n" << counts(second);
+  for (size_t b = 0; b < first.batches.size(); ++b) {
+    EXPECT_EQ(first.batches[b].SerializeAsString(), second.batches[b].SerializeAsString()) << b;
+  }
+}
+
+TEST(ActorServiceTest, FreeRunningWithSeveralEnvironmentsStaysWithinCreditAndLag) {
+  config::RunConfig config = LockstepConfig();
+  config.set_total_steps(50);  // not a multiple of K: the last step takes fewer environments
+  config.mutable_replay()->set_max_step_lead(2);  // below K: steps of fewer environments
+  config.mutable_actor()->set_envs_per_actor(3);
+  config.mutable_actor()->set_max_weight_lag(2);
+  config.mutable_actor()->set_flush_transitions(1);
+  const Record record = RunAgainstFake(config);
+  if (record.actor_error) std::rethrow_exception(record.actor_error);
+  ASSERT_TRUE(record.finished);
+  ASSERT_EQ(record.inserted, 50u);
+  uint64_t n = 0;
+  std::vector<int> per_env(3, 0);
+  for (size_t b = 0; b < record.batches.size(); ++b) {
+    const msg::TransitionBatch& batch = record.batches[b];
+    EXPECT_LE(batch.actor_steps(), record.credit_at_receipt[b]) << "batch " << b;
+    for (uint32_t i = 0; i < batch.count(); ++i, ++n) {
+      // At most K - 1 transitions of the same step were unsent when it was decided.
+      const int64_t sent_before = std::max<int64_t>(0, static_cast<int64_t>(n) - 2);
+      const int64_t required = std::max<int64_t>(0, sent_before - 10) - 2;
+      EXPECT_GE(static_cast<int64_t>(batch.policy_version(i)), required) << "transition " << n;
+      ++per_env[batch.env_index(i)];
+    }
+  }
+  for (int count : per_env) EXPECT_GE(count, 16) << "round-robin shares the steps";
+}
+
+TEST(ActorServiceTest, ControlStopEndsRunWhileWaitingForCredit) {
+  const config::RunConfig config = LockstepConfig();
+  wire::Participant actor_participant(Options(config.run_id(), "actor/0"));
+  wire::Participant fake(Options(config.run_id(), "fake"));
+  std::atomic<bool> stop{false};
+  const RoleContext context{config, actor_participant, std::filesystem::temp_directory_path(),
+                            stop};
+  ActorService actor(context, 0);
+  wire::Subscriber<msg::TransitionBatch> transitions(fake, wire::kTransitionsTopic);
+  wire::Publisher<msg::PolicyWeights> weights(fake, wire::kWeightsTopic);
+  wire::Publisher<msg::Control> control(fake, wire::kControlTopic);
+  weights.Publish(WeightsFor(0));
+  std::atomic<bool> done{false};
+  std::thread thread([&] {
+    actor.Run();
+    done = true;
+  });
+  ASSERT_TRUE(wire::WaitForMatched(control, 1, seconds(10)));
+  std::this_thread::sleep_for(milliseconds(200));
+  EXPECT_FALSE(done) << "no credit: the actor waits";
+  msg::Control message;
+  message.set_command(msg::Control::COMMAND_STOP);
+  message.set_reason("test");
+  control.Publish(message);
+  const Clock::time_point deadline = Clock::now() + seconds(5);
+  while (!done && Clock::now() < deadline) std::this_thread::sleep_for(milliseconds(10));
+  EXPECT_TRUE(done) << "STOP ends Run";
+  stop = true;
+  thread.join();
+  EXPECT_FALSE(transitions.Poll()) << "no step without credit";
+}
+
+TEST(ActorServiceTest, ContextStopEndsRunWhileWaitingForWeights) {
+  const config::RunConfig config = LockstepConfig();
+  wire::Participant participant(Options(config.run_id(), "actor/0"));
+  std::atomic<bool> stop{false};
+  const RoleContext context{config, participant, std::filesystem::temp_directory_path(), stop};
+  ActorService actor(context, 0);
+  std::atomic<bool> done{false};
+  std::thread thread([&] {
+    actor.Run();
+    done = true;
+  });
+  std::this_thread::sleep_for(milliseconds(100));
+  EXPECT_FALSE(done) << "no weights: the actor waits";
+  stop = true;
+  thread.join();
+  EXPECT_TRUE(done);
+}
+
+TEST(ActorServiceTest, RejectsWeightsOfOtherSpaces) {
+  const config::RunConfig config = LockstepConfig();
+  wire::Participant participant(Options(config.run_id(), "actor/0"));
+  wire::Participant fake(Options(config.run_id(), "fake"));
+  std::atomic<bool> stop{false};
+  const RoleContext context{config, participant, std::filesystem::temp_directory_path(), stop};
+  ActorService actor(context, 0);
+  wire::Publisher<msg::PolicyWeights> weights(fake, wire::kWeightsTopic);
+  weights.Publish(HeadBiasWeights(/*obs_dim=*/5, /*act_dim=*/1, 0.0f, 0.0f));
+  try {
+    actor.Run();
+    ADD_FAILURE() << "Run accepted weights for 5 observations";
+  } catch (const std::invalid_argument& error) {
+    EXPECT_NE(std::string(error.what()).find("obs_dim/act_dim 5/1"), std::string::npos)
+        << error.what();
+  }
+}
+
+TEST(ActorServiceTest, RestartedActorContinuesFromWhatTheReplayHolds) {
+  config::RunConfig config = LockstepConfig();
+  config.set_total_steps(25);
+  config.mutable_actor()->set_flush_transitions(1);
+  config.mutable_actor()->set_max_weight_lag(5);  // version 10 serves up to 25 steps
+  wire::Participant participant(Options(config.run_id(), "actor/0"));
+  wire::Participant fake(Options(config.run_id(), "fake"));
+  std::atomic<bool> stop{false};
+  const RoleContext context{config, participant, std::filesystem::temp_directory_path(), stop};
+  ActorService actor(context, 0);
+  wire::Subscriber<msg::TransitionBatch> transitions(fake, wire::kTransitionsTopic);
+  wire::Publisher<msg::PolicyWeights> weights(fake, wire::kWeightsTopic);
+  wire::Publisher<msg::Credit> credit(fake, wire::kCreditTopic);
+  // The replay holds 20 of this actor's steps: 10 updates are due, and 5 steps are left.
+  weights.Publish(WeightsFor(10));
+  ASSERT_TRUE(wire::WaitForMatched(credit, 1, seconds(10)));
+  msg::Credit message;
+  message.set_actor_id(0);
+  message.set_max_actor_steps(25);
+  message.set_inserted_total(20);
+  message.set_actor_inserted(20);
+  message.set_budget_exhausted(true);
+  credit.Publish(message);
+  std::atomic<bool> done{false};
+  std::thread thread([&] {
+    actor.Run();
+    done = true;
+  });
+  const Clock::time_point deadline = Clock::now() + seconds(10);
+  while (!done && Clock::now() < deadline) std::this_thread::sleep_for(milliseconds(10));
+  EXPECT_TRUE(done) << "the budget is exhausted once the 5 steps are taken";
+  stop = true;
+  thread.join();
+  uint64_t count = 0, last_actor_steps = 0;
+  while (auto batch = transitions.Take(milliseconds(200))) {
+    for (uint32_t i = 0; i < batch->message.count(); ++i) {
+      EXPECT_EQ(batch->message.policy_version(i), 10u);
+      EXPECT_NEAR(batch->message.action(i), batch->message.mean_action(i), 1e-6)
+          << "past learning_starts: no warm-up";
+    }
+    count += batch->message.count();
+    last_actor_steps = batch->message.actor_steps();
+  }
+  EXPECT_EQ(count, 5u);
+  EXPECT_EQ(last_actor_steps, 25u);
+}
+
+TEST(ActorServiceTest, RejectsActorIdOutsideNumActors) {
+  const config::RunConfig config = LockstepConfig();
+  wire::Participant participant(Options(config.run_id(), "actor/1"));
+  std::atomic<bool> stop{false};
+  const RoleContext context{config, participant, std::filesystem::temp_directory_path(), stop};
+  EXPECT_THROW(ActorService(context, /*actor_id=*/1), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace unthrottle::actors

@@ -1,0 +1,151 @@
+#include "common/run_config.h"
+
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+
+namespace unthrottle {
+namespace {
+
+std::string ErrorOf(const std::string& text, const std::string& source = "run.cfg") {
+  try {
+    ParseRunConfig(text, source);
+  } catch (const ConfigError& error) {
+    return error.what();
+  }
+  return "";
+}
+
+class ConfigFile : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    path_ = std::filesystem::temp_directory_path() /
+            ("run_config_test-" + std::to_string(getpid()) + ".cfg");
+  }
+  void TearDown() override { std::filesystem::remove(path_); }
+  void Write(const std::string& text) { std::ofstream(path_) << text; }
+  std::filesystem::path path_;
+};
+
+TEST_F(ConfigFile, InconsistentValueNamesFileLineAndField) {
+  Write("seed: 3\ntotal_steps: 1000\nsac { batch_size: 0 }\n");
+  try {
+    LoadRunConfig(path_.string());
+    FAIL() << "batch_size 0 was accepted";
+  } catch (const ConfigError& error) {
+    const std::string message = error.what();
+    EXPECT_EQ(message.rfind(path_.string() + ":3:", 0), 0u) << message;
+    EXPECT_NE(message.find(": sac.batch_size: must be positive (got 0)"), std::string::npos)
+        << message;
+  }
+}
+
+TEST_F(ConfigFile, UnknownFieldNamesFileLineAndField) {
+  Write("seed: 3\n\nreplay {\n  capacity: 10\n  capacty: 10\n}\n");
+  try {
+    LoadRunConfig(path_.string());
+    FAIL() << "an unknown field was accepted";
+  } catch (const ConfigError& error) {
+    const std::string message = error.what();
+    EXPECT_EQ(message.rfind(path_.string() + ":5:", 0), 0u) << message;
+    EXPECT_NE(message.find("capacty"), std::string::npos) << message;
+  }
+}
+
+TEST_F(ConfigFile, MissingFileIsNamed) {
+  try {
+    LoadRunConfig((path_.string() + ".absent"));
+    FAIL() << "a missing file was accepted";
+  } catch (const ConfigError& error) {
+    EXPECT_NE(std::string(error.what()).find(path_.string() + ".absent"), std::string::npos);
+  }
+}
+
+TEST_F(ConfigFile, ValidFileLoadsWithDefaultsForWhatItOmits) {
+  Write("seed: 7\nsac { hidden: [32, 16] }\nreplay { learning_starts: 50 }\n");
+  const config::RunConfig config = LoadRunConfig(path_.string());
+  EXPECT_EQ(config.seed(), 7u);
+  EXPECT_EQ(HiddenSizes(config.sac()), (std::vector<int>{32, 16}));
+  EXPECT_EQ(config.replay().learning_starts(), 50);
+  EXPECT_EQ(config.sac().batch_size(), 256);
+  EXPECT_EQ(config.dds().profile(), "loopback");
+}
+
+TEST(RunConfig, SyntaxErrorNamesLineAndColumn) {
+  const std::string message = ErrorOf("seed: 1\ntotal_steps: ten\n");
+  EXPECT_EQ(message.rfind("run.cfg:2:", 0), 0u) << message;
+}
+
+TEST(RunConfig, WrongFieldTypeNamesTheLine) {
+  const std::string message = ErrorOf("\n\nsac { batch_size: \"big\" }\n");
+  EXPECT_EQ(message.rfind("run.cfg:3:19: sac.batch_size: ", 0), 0u) << message;
+  const std::string top = ErrorOf("seed: 1\ntotal_steps: ten\n");
+  EXPECT_EQ(top.rfind("run.cfg:2:14: total_steps: ", 0), 0u) << top;
+}
+
+TEST(RunConfig, CrossFieldRuleNamesTheFieldItBlames) {
+  const std::string message = ErrorOf("sac { weights_every: 4 }\nactor { max_weight_lag: 1 }\n");
+  EXPECT_EQ(message.rfind("run.cfg:2:", 0), 0u) << message;
+  EXPECT_NE(message.find("actor.max_weight_lag: must be at least sac.weights_every - 1"),
+            std::string::npos)
+      << message;
+}
+
+TEST(RunConfig, UnknownDdsProfileIsRejected) {
+  const std::string message = ErrorOf("dds { profile: \"fast\" }\n");
+  EXPECT_NE(message.find("dds.profile"), std::string::npos) << message;
+}
+
+TEST(ApplyOverrides, SetsNestedScalarsAndReplacesLists) {
+  config::RunConfig config = ParseRunConfig("sac { hidden: [64, 64] }\n", "base");
+  ApplyOverrides({"sac.batch_size=128", "sac.hidden=[32]", "replay.updates_per_step=0.5",
+                  "dds.profile=\"multihost\"", "seed=9"},
+                 config);
+  EXPECT_EQ(config.sac().batch_size(), 128);
+  EXPECT_EQ(HiddenSizes(config.sac()), std::vector<int>{32});
+  EXPECT_DOUBLE_EQ(config.replay().updates_per_step(), 0.5);
+  EXPECT_EQ(config.dds().profile(), "multihost");
+  EXPECT_EQ(config.seed(), 9u);
+}
+
+TEST(ApplyOverrides, RejectsUnknownFieldsNamingTheOverride) {
+  config::RunConfig config;
+  try {
+    ApplyOverrides({"sac.batchsize=128"}, config);
+    FAIL() << "an unknown field was accepted";
+  } catch (const ConfigError& error) {
+    EXPECT_NE(
+        std::string(error.what()).find("override \"sac.batchsize=128\": no field \"batchsize\""),
+        std::string::npos)
+        << error.what();
+  }
+}
+
+TEST(ApplyOverrides, RejectsMalformedAndInconsistentOverrides) {
+  config::RunConfig config;
+  EXPECT_THROW(ApplyOverrides({"sac.batch_size"}, config), ConfigError);
+  EXPECT_THROW(ApplyOverrides({"sac.batch_size=many"}, config), ConfigError);
+  EXPECT_THROW(ApplyOverrides({"seed.value=1"}, config), ConfigError);
+  try {
+    ApplyOverrides({"sac.batch_size=0"}, config);
+    FAIL() << "batch_size 0 was accepted";
+  } catch (const ConfigError& error) {
+    EXPECT_NE(std::string(error.what()).find("sac.batch_size: must be positive"), std::string::npos)
+        << error.what();
+  }
+}
+
+TEST(FormatRunConfig, PrintsEveryDefaultAndParsesBackToTheSameConfig) {
+  const config::RunConfig config = ParseRunConfig("seed: 5\nsac { hidden: [8] }\n", "base");
+  const std::string text = FormatRunConfig(config);
+  EXPECT_NE(text.find("batch_size: 256"), std::string::npos) << text;
+  EXPECT_NE(text.find("profile: \"loopback\""), std::string::npos) << text;
+  const config::RunConfig reparsed = ParseRunConfig(text, "formatted");
+  EXPECT_EQ(reparsed.seed(), 5u);
+  EXPECT_EQ(FormatRunConfig(reparsed), text);
+}
+
+}  // namespace
+}  // namespace unthrottle

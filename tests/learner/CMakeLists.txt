@@ -1,0 +1,24 @@
+# Learner tests: the backend through its interface (run for every backend), the bypass term
+# and a plain-SAC reference in LibTorch, checkpoints, batches and diagnostics.
+add_executable(unthrottle_learner_tests
+  backend_test.cc
+  batch_test.cc
+  bypass_term_test.cc
+  checkpoint_test.cc
+  diagnostics_test.cc
+  sac_step_reference_test.cc)
+target_link_libraries(unthrottle_learner_tests PRIVATE unthrottle_learner GTest::gtest_main)
+gtest_discover_tests(unthrottle_learner_tests DISCOVERY_TIMEOUT 60)
+
+# Needs the actors' Eigen policy (actors/policy/eigen_policy.cc).
+if(TARGET unthrottle_actors)
+  add_executable(unthrottle_learner_parity_tests policy_export_parity_test.cc)
+  target_link_libraries(unthrottle_learner_parity_tests PRIVATE
+    unthrottle_learner unthrottle_actors GTest::gtest_main)
+  gtest_discover_tests(unthrottle_learner_parity_tests DISCOVERY_TIMEOUT 60)
+endif()
+
+# The learner role over DDS against the test playing its counterparts.
+add_executable(unthrottle_learner_service_tests learner_service_test.cc)
+target_link_libraries(unthrottle_learner_service_tests PRIVATE unthrottle_learner GTest::gtest_main)
+gtest_discover_tests(unthrottle_learner_service_tests DISCOVERY_TIMEOUT 60)

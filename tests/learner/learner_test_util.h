@@ -1,0 +1,93 @@
+#pragma once
+// Batches, noise and state comparisons shared by the learner tests. Values come from the
+// project's Rng, so every test sees the same data on every platform.
+
+#include <google/protobuf/util/message_differencer.h>
+#include <gtest/gtest.h>
+
+#include <string>
+#include <vector>
+
+#include "common/seeding.h"
+#include "learner/backend.h"
+#include "unthrottle/checkpoint.pb.h"
+#include "unthrottle/config.pb.h"
+
+namespace unthrottle::learner::testing {
+
+struct OwnedBatch {
+  int size = 0;
+  std::vector<float> obs, action, reward, next_obs, terminated, blame;
+
+  BatchView view() const {
+    return BatchView{size,          obs.data(),      action.data(),
+                     reward.data(), next_obs.data(), terminated.data(),
+                     blame.data()};
+  }
+};
+
+// Observations ~ N(0, obs_scale^2), actions uniform in [-1, 1], rewards ~ N(0, 1), one row
+// in ten terminated, blame 1 with probability `blame_probability`.
+inline OwnedBatch RandomBatch(Rng& rng, int size, int obs_dim, int act_dim, double obs_scale = 1.0,
+                              double blame_probability = 1.0) {
+  OwnedBatch batch;
+  batch.size = size;
+  for (int i = 0; i < size * obs_dim; ++i) batch.obs.push_back(obs_scale * rng.Normal());
+  for (int i = 0; i < size * act_dim; ++i) batch.action.push_back(rng.Uniform(-1, 1));
+  for (int i = 0; i < size; ++i) batch.reward.push_back(rng.Normal());
+  for (int i = 0; i < size * obs_dim; ++i) batch.next_obs.push_back(obs_scale * rng.Normal());
+  for (int i = 0; i < size; ++i) batch.terminated.push_back(rng.Uniform() < 0.1 ? 1.0f : 0.0f);
+  for (int i = 0; i < size * act_dim; ++i)
+    batch.blame.push_back(rng.Uniform() < blame_probability ? 1.0f : 0.0f);
+  return batch;
+}
+
+struct OwnedNoise {
+  std::vector<float> obs, next_obs;
+  UpdateNoise view() const { return UpdateNoise{obs.data(), next_obs.data()}; }
+};
+
+inline OwnedNoise RandomNoise(Rng& rng, int size, int act_dim) {
+  OwnedNoise noise;
+  for (int i = 0; i < size * act_dim; ++i) noise.obs.push_back(rng.Normal());
+  for (int i = 0; i < size * act_dim; ++i) noise.next_obs.push_back(rng.Normal());
+  return noise;
+}
+
+// A SacConfig with the given hidden sizes and arm; everything else at its default.
+inline config::SacConfig Sac(std::vector<int> hidden, bool bypass_off = true) {
+  config::SacConfig sac;
+  for (int size : hidden) sac.add_hidden(size);
+  sac.set_bypass_off(bypass_off);
+  return sac;
+}
+
+inline bool SameCheckpoint(const ckpt::Checkpoint& a, const ckpt::Checkpoint& b,
+                           std::string* difference = nullptr) {
+  google::protobuf::util::MessageDifferencer differencer;
+  if (difference) differencer.ReportDifferencesToString(difference);
+  return differencer.Compare(a, b);
+}
+
+inline const msg::Tensor& FindTensor(const ckpt::Checkpoint& checkpoint, const std::string& name) {
+  for (const auto& tensor : checkpoint.parameters())
+    if (tensor.name() == name) return tensor;
+  ADD_FAILURE() << "no parameter " << name;
+  static const msg::Tensor kEmpty;
+  return kEmpty;
+}
+
+// The parameters whose names start with `prefix`, compared value by value.
+inline bool SameParameters(const ckpt::Checkpoint& a, const ckpt::Checkpoint& b,
+                           const std::string& prefix) {
+  for (const auto& tensor : a.parameters()) {
+    if (tensor.name().rfind(prefix, 0) != 0) continue;
+    const msg::Tensor& other = FindTensor(b, tensor.name());
+    if (tensor.data_size() != other.data_size()) return false;
+    for (int i = 0; i < tensor.data_size(); ++i)
+      if (tensor.data(i) != other.data(i)) return false;
+  }
+  return true;
+}
+
+}  // namespace unthrottle::learner::testing

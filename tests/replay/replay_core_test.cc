@@ -1,0 +1,253 @@
+#include "replay/replay_core.h"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+#include <vector>
+
+#include "tests/replay/test_data.h"
+
+namespace unthrottle::replay {
+namespace {
+
+using test_data::kObsDim;
+using test_data::MakeBatch;
+using test_data::MakeConfig;
+using ::testing::HasSubstr;
+
+msg::SampleRequest Request(uint64_t index, uint32_t batch_size = 4) {
+  msg::SampleRequest request;
+  request.set_request_index(index);
+  request.set_batch_size(batch_size);
+  return request;
+}
+
+// The steps stored, in ring order from slot 0, read back from the reward column.
+std::vector<uint64_t> StoredSteps(const ReplayCore& core) {
+  const ColumnView reward = core.table().Columns()[2];
+  const auto* values = reinterpret_cast<const float*>(reward.data);
+  std::vector<uint64_t> steps;
+  for (uint64_t slot = 0; slot < core.table().size(); ++slot)
+    steps.push_back(static_cast<uint64_t>(values[slot]) % 100000);
+  return steps;
+}
+
+TEST(ReplayCoreTest, BadBatchesAreRejectedAndCountedAndTheGoodOnesAroundThemKept) {
+  ReplayCore core(MakeConfig(/*capacity=*/100));
+  ASSERT_EQ(core.Admit(MakeBatch(/*actor=*/0, /*first_step=*/1, /*count=*/2)).admission,
+            Admission::kInserted);
+
+  msg::TransitionBatch nan = MakeBatch(/*actor=*/0, /*first_step=*/3, /*count=*/2);
+  nan.set_reward(1, std::numeric_limits<float>::quiet_NaN());
+  AdmitResult result = core.Admit(nan);
+  EXPECT_EQ(result.admission, Admission::kRejected);
+  EXPECT_THAT(result.reason, HasSubstr("reward row 1"));
+  ASSERT_EQ(core.Admit(MakeBatch(/*actor=*/0, /*first_step=*/3, /*count=*/2)).admission,
+            Admission::kInserted);
+
+  result =
+      core.Admit(MakeBatch(/*actor=*/0, /*first_step=*/5, /*count=*/2, /*obs_dim=*/kObsDim + 2));
+  EXPECT_EQ(result.admission, Admission::kRejected);
+  EXPECT_THAT(result.reason, HasSubstr("obs_dim"));
+  ASSERT_EQ(core.Admit(MakeBatch(/*actor=*/0, /*first_step=*/5, /*count=*/2)).admission,
+            Admission::kInserted);
+
+  msg::TransitionBatch blame = MakeBatch(/*actor=*/0, /*first_step=*/7, /*count=*/2);
+  blame.set_blame(0, 2.0f);
+  result = core.Admit(blame);
+  EXPECT_EQ(result.admission, Admission::kRejected);
+  EXPECT_THAT(result.reason, HasSubstr("blame row 0"));
+  ASSERT_EQ(core.Admit(MakeBatch(/*actor=*/0, /*first_step=*/7, /*count=*/2)).admission,
+            Admission::kInserted);
+
+  msg::TransitionBatch short_batch = MakeBatch(/*actor=*/0, /*first_step=*/9, /*count=*/2);
+  short_batch.set_count(3);
+  short_batch.set_actor_steps(11);
+  result = core.Admit(short_batch);
+  EXPECT_EQ(result.admission, Admission::kRejected);
+  EXPECT_THAT(result.reason, HasSubstr("expected count 3"));
+  ASSERT_EQ(core.Admit(MakeBatch(/*actor=*/0, /*first_step=*/9, /*count=*/2)).admission,
+            Admission::kInserted);
+
+  EXPECT_EQ(core.counters().rejected_batches, 4u);
+  EXPECT_EQ(core.counters().accepted_batches, 5u);
+  EXPECT_EQ(core.limiter().inserted_total(), 10u);
+  EXPECT_EQ(StoredSteps(core), (std::vector<uint64_t>{1, 2, 3, 4, 5, 6, 7, 8, 9, 10}));
+}
+
+TEST(ReplayCoreTest, RejectsARepeatedBatchAsDuplicate) {
+  ReplayCore core(MakeConfig(/*capacity=*/100));
+  const msg::TransitionBatch batch = MakeBatch(/*actor=*/0, /*first_step=*/1, /*count=*/3);
+  ASSERT_EQ(core.Admit(batch).admission, Admission::kInserted);
+  const AdmitResult again = core.Admit(batch);
+  EXPECT_EQ(again.admission, Admission::kDuplicate);
+  EXPECT_THAT(again.reason, HasSubstr("3 transitions of actor 0 sent after 3 steps, of which 3 "
+                                      "are stored already"));
+  EXPECT_EQ(core.counters().duplicate_batches, 1u);
+  EXPECT_EQ(core.table().size(), 3u);
+  EXPECT_EQ(core.limiter().inserted_total(), 3u);
+}
+
+TEST(ReplayCoreTest, RejectsAPartlyRepeatedBatchWhole) {
+  ReplayCore core(MakeConfig(/*capacity=*/100));
+  ASSERT_EQ(core.Admit(MakeBatch(/*actor=*/0, /*first_step=*/1, /*count=*/3)).admission,
+            Admission::kInserted);
+  // An actor restarted from an older credit resends steps 2..5.
+  EXPECT_EQ(core.Admit(MakeBatch(/*actor=*/0, /*first_step=*/2, /*count=*/4)).admission,
+            Admission::kDuplicate);
+  EXPECT_EQ(StoredSteps(core), (std::vector<uint64_t>{1, 2, 3}));
+  EXPECT_EQ(core.Admit(MakeBatch(/*actor=*/0, /*first_step=*/4, /*count=*/2)).admission,
+            Admission::kInserted);
+  EXPECT_EQ(StoredSteps(core), (std::vector<uint64_t>{1, 2, 3, 4, 5}));
+}
+
+TEST(ReplayCoreTest, SequencesAreKeptPerActor) {
+  ReplayCore core(MakeConfig(/*capacity=*/100, /*learning_starts=*/0, /*updates_per_step=*/1.0,
+                             /*max_step_lead=*/10, /*total_steps=*/1000, /*num_actors=*/2));
+  EXPECT_EQ(core.Admit(MakeBatch(/*actor=*/0, /*first_step=*/1, /*count=*/2)).admission,
+            Admission::kInserted);
+  EXPECT_EQ(core.Admit(MakeBatch(/*actor=*/1, /*first_step=*/1, /*count=*/2)).admission,
+            Admission::kInserted);
+  EXPECT_EQ(core.limiter().actor_inserted(0), 2u);
+  EXPECT_EQ(core.limiter().actor_inserted(1), 2u);
+}
+
+TEST(ReplayCoreTest, AcceptsTransitionsAnActorHeldBackAndSendsLater) {
+  ReplayCore core(MakeConfig(/*capacity=*/100));
+  // Steps 1 and 2 sent after 5 steps: 3..5 are held back (a blame window) ...
+  msg::TransitionBatch early = MakeBatch(/*actor=*/0, /*first_step=*/1, /*count=*/2);
+  early.set_actor_steps(5);
+  ASSERT_EQ(core.Admit(early).admission, Admission::kInserted);
+  // ... and sent with step 6 once released.
+  ASSERT_EQ(core.Admit(MakeBatch(/*actor=*/0, /*first_step=*/3, /*count=*/4)).admission,
+            Admission::kInserted);
+  EXPECT_EQ(core.counters().duplicate_batches, 0u);
+  EXPECT_EQ(StoredSteps(core), (std::vector<uint64_t>{1, 2, 3, 4, 5, 6}));
+  EXPECT_EQ(core.CreditFor(0).actor_inserted(), 6u);
+}
+
+TEST(ReplayCoreTest, RejectsABatchThatWouldPassTotalSteps) {
+  ReplayCore core(MakeConfig(/*capacity=*/100, /*learning_starts=*/0, /*updates_per_step=*/1.0,
+                             /*max_step_lead=*/1, /*total_steps=*/5));
+  const AdmitResult result = core.Admit(MakeBatch(/*actor=*/0, /*first_step=*/1, /*count=*/6));
+  EXPECT_EQ(result.admission, Admission::kRejected);
+  EXPECT_THAT(result.reason, HasSubstr("past total_steps 5"));
+  EXPECT_EQ(core.table().size(), 0u);
+}
+
+TEST(ReplayCoreTest, ServesARequestOnlyOnceEnoughIsInsertedWithEnvStepsThen) {
+  ReplayCore core(MakeConfig(/*capacity=*/100, /*learning_starts=*/3, /*updates_per_step=*/1.0,
+                             /*max_step_lead=*/5));
+  msg::SampleBatch batch;
+  ASSERT_EQ(core.AddRequest(Request(1, /*batch_size=*/8)), std::nullopt);
+  EXPECT_EQ(core.limiter().learner_waits(), 1u);
+  ASSERT_EQ(core.Admit(MakeBatch(/*actor=*/0, /*first_step=*/1, /*count=*/3)).admission,
+            Admission::kInserted);
+  EXPECT_FALSE(core.ServeNext(&batch));
+  ASSERT_EQ(core.Admit(MakeBatch(/*actor=*/0, /*first_step=*/4, /*count=*/2)).admission,
+            Admission::kInserted);
+  ASSERT_TRUE(core.ServeNext(&batch));
+  EXPECT_EQ(batch.request_index(), 1u);
+  EXPECT_EQ(batch.batch_size(), 8u);
+  EXPECT_EQ(batch.env_steps(), 5u);
+  EXPECT_EQ(batch.reward_size(), 8);
+  EXPECT_FALSE(core.ServeNext(&batch));
+  EXPECT_EQ(core.pending_requests(), 0u);
+}
+
+TEST(ReplayCoreTest, IgnoresRepeatedAndMalformedRequests) {
+  ReplayCore core(MakeConfig(/*capacity=*/100));
+  ASSERT_EQ(core.Admit(MakeBatch(/*actor=*/0, /*first_step=*/1, /*count=*/1)).admission,
+            Admission::kInserted);
+  ASSERT_EQ(core.AddRequest(Request(1)), std::nullopt);
+  EXPECT_THAT(core.AddRequest(Request(1)).value_or(""), HasSubstr("already received"));
+  msg::SampleBatch batch;
+  ASSERT_TRUE(core.ServeNext(&batch));
+  EXPECT_THAT(core.AddRequest(Request(1)).value_or(""), HasSubstr("already served"));
+  EXPECT_THAT(core.AddRequest(Request(0)).value_or(""), HasSubstr("request_index must be >= 1"));
+  EXPECT_TRUE(core.AddRequest(Request(2, /*batch_size=*/0)).has_value());
+  EXPECT_TRUE(core.AddRequest(Request(2, kMaxSampleBatchSize + 1)).has_value());
+  EXPECT_EQ(core.counters().stale_requests, 2u);
+  EXPECT_EQ(core.counters().rejected_requests, 3u);
+  EXPECT_EQ(core.pending_requests(), 0u);
+}
+
+TEST(ReplayCoreTest, CreditTellsEachActorWhereTheTableStands) {
+  ReplayCore core(MakeConfig(/*capacity=*/100, /*learning_starts=*/4, /*updates_per_step=*/1.0,
+                             /*max_step_lead=*/2, /*total_steps=*/50, /*num_actors=*/2));
+  ASSERT_EQ(core.Admit(MakeBatch(/*actor=*/1, /*first_step=*/1, /*count=*/2)).admission,
+            Admission::kInserted);
+  const msg::Credit credit = core.CreditFor(1);
+  EXPECT_EQ(credit.actor_id(), 1u);
+  EXPECT_EQ(credit.max_actor_steps(), 3u);  // G = 4 + 1 + 1 = 6, split 3 / 3
+  EXPECT_EQ(credit.inserted_total(), 2u);
+  EXPECT_EQ(credit.actor_inserted(), 2u);
+  EXPECT_FALSE(credit.budget_exhausted());
+  EXPECT_EQ(core.CreditFor(0).actor_inserted(), 0u);
+}
+
+// One actor and one learner following the protocol in lockstep against the core; returns
+// every served batch.
+std::vector<msg::SampleBatch> RunLockstep(const config::RunConfig& config) {
+  ReplayCore core(config);
+  const uint64_t ls = config.replay().learning_starts();
+  const uint64_t updates = config.total_steps() - ls;
+  std::vector<msg::SampleBatch> served;
+  uint64_t steps = 0;
+  uint64_t requested = 0;
+  while (served.size() < updates) {
+    // The learner keeps two requests in flight.
+    while (requested < updates && requested < served.size() + 2) {
+      EXPECT_EQ(core.AddRequest(Request(++requested)), std::nullopt);
+    }
+    const msg::Credit credit = core.CreditFor(0);
+    if (steps < credit.max_actor_steps()) {
+      ++steps;
+      EXPECT_EQ(core.Admit(MakeBatch(/*actor=*/0, steps, /*count=*/1)).admission,
+                Admission::kInserted);
+    }
+    msg::SampleBatch batch;
+    while (core.ServeNext(&batch)) served.push_back(batch);
+  }
+  return served;
+}
+
+TEST(ReplayCoreTest, LockstepServesRequestKWithLearningStartsPlusKTransitions) {
+  const config::RunConfig config =
+      MakeConfig(/*capacity=*/16, /*learning_starts=*/5, /*updates_per_step=*/1.0,
+                 /*max_step_lead=*/1, /*total_steps=*/40);
+  const std::vector<msg::SampleBatch> served = RunLockstep(config);
+  ASSERT_EQ(served.size(), 35u);
+  for (size_t i = 0; i < served.size(); ++i) {
+    EXPECT_EQ(served[i].request_index(), i + 1);
+    EXPECT_EQ(served[i].env_steps(), 5 + i + 1);
+    // Only rows that existed when the request was served.
+    for (float reward : served[i].reward()) EXPECT_LE(reward, static_cast<float>(5 + i + 1));
+  }
+}
+
+TEST(ReplayCoreTest, LockstepIsBitIdenticalForTheSameSeed) {
+  config::RunConfig config = MakeConfig(/*capacity=*/16, /*learning_starts=*/5,
+                                        /*updates_per_step=*/1.0, /*max_step_lead=*/1,
+                                        /*total_steps=*/40);
+  auto bytes = [](const std::vector<msg::SampleBatch>& batches) {
+    std::string all;
+    for (const msg::SampleBatch& batch : batches) all += batch.SerializeAsString();
+    return all;
+  };
+  const std::string first = bytes(RunLockstep(config));
+  EXPECT_EQ(first, bytes(RunLockstep(config)));
+  config.set_seed(config.seed() + 1);
+  EXPECT_NE(first, bytes(RunLockstep(config)));
+}
+
+TEST(ReplayCoreTest, RefusesAConfigWithoutTheSpaces) {
+  config::RunConfig config = MakeConfig(/*capacity=*/16);
+  config.mutable_env()->clear_obs_dim();
+  EXPECT_THROW(ReplayCore{config}, std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace unthrottle::replay

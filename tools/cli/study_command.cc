@@ -1,0 +1,158 @@
+#include "tools/cli/study_command.h"
+
+#include <unistd.h>
+
+#include <chrono>
+#include <ctime>
+#include <fstream>
+#include <iomanip>
+#include <iostream>
+
+#include "common/run_config.h"
+#include "deploy/sweep.h"
+#include "tools/study/curves.h"
+#include "tools/study/report.h"
+#include "tools/study/study_spec.h"
+
+namespace unthrottle::tools {
+namespace {
+
+std::string DefaultStudyDir(const std::string& name) {
+  const std::time_t now = std::time(nullptr);
+  std::tm local{};
+  localtime_r(&now, &local);
+  char stamp[32];
+  std::strftime(stamp, sizeof(stamp), "%Y%m%d-%H%M%S", &local);
+  return "studies/" + name + "-" + stamp;
+}
+
+}  // namespace
+
+config::RunConfig ToyRunConfig(const std::string& arm, uint64_t seed, int64_t steps,
+                               int64_t eval_every, const std::vector<std::string>& overrides) {
+  config::RunConfig config;
+  config.set_seed(seed);
+  config.set_total_steps(steps);
+  config.mutable_env()->set_name("double_integrator");
+  config.mutable_replay()->set_learning_starts(1000);
+  config.mutable_replay()->set_capacity(100000);
+  config.mutable_eval()->set_eval_every(eval_every);
+  auto& sac = *config.mutable_sac();
+  sac.clear_hidden();
+  sac.add_hidden(64);
+  sac.add_hidden(64);
+  sac.set_batch_size(256);
+  if (arm == "baseline") {
+    sac.set_bypass_off(true);
+  } else if (arm == "gated") {
+    sac.set_bypass_off(false);
+    sac.set_a_on(0.9);
+    sac.set_delta(0.001);
+  } else if (arm == "ungated") {
+    sac.set_bypass_off(false);
+    sac.set_a_on(0);
+    sac.set_delta(0);
+  } else {
+    throw ConfigError("study: unknown arm \"" + arm + "\" (baseline, gated, ungated)");
+  }
+  ApplyOverrides(overrides, config);
+  return config;
+}
+
+void AddStudyOptions(CLI::App& command, StudyOptions& options) {
+  command.add_option("name", options.name, "which study: toy")
+      ->check(CLI::IsMember({"toy"}))
+      ->capture_default_str();
+  command.add_option("--studies", options.studies, "bypass arms, each compared with the baseline")
+      ->delimiter(',')
+      ->check(CLI::IsMember({"gated", "ungated"}))
+      ->capture_default_str();
+  command.add_option("--seeds", options.seeds, "paired seeds")->check(CLI::PositiveNumber)->capture_default_str();
+  command.add_option("--first-seed", options.first_seed, "first seed")->capture_default_str();
+  command.add_option("--steps", options.steps, "environment steps per run")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  command.add_option("--eval-every", options.eval_every, "evaluation interval in steps")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  command.add_flag("--quick", options.quick, "first look: 3 seeds, 12,000 steps, evaluation every 1,500");
+  command.add_option("--jobs", options.jobs, "runs in parallel (default: number of cores)");
+  command.add_option("--out", options.out, "study folder (default: studies/<name>-<date>)");
+  command.add_option("--set", options.overrides, "override a run field, e.g. sac.backend=\"eigen\"");
+}
+
+int RunStudyCommand(StudyOptions options, const std::atomic<bool>& interrupt) {
+  if (options.quick) {
+    options.seeds = 3;
+    options.steps = 12000;
+    options.eval_every = 1500;
+  }
+  if (options.jobs <= 0) options.jobs = static_cast<int>(std::max(1L, sysconf(_SC_NPROCESSORS_ONLN)));
+  const std::filesystem::path study_dir = options.out.empty() ? DefaultStudyDir(options.name) : options.out;
+  std::filesystem::create_directories(study_dir / "runs");
+
+  study::StudySpec spec;
+  spec.set_budget(options.steps);
+  for (const auto& arm : options.studies) spec.add_bypass_arms(arm);
+  study::SaveStudySpec(study_dir / study::kStudySpecFile, spec);
+
+  std::vector<std::string> arms{study::kBaselineArm};
+  arms.insert(arms.end(), options.studies.begin(), options.studies.end());
+  std::vector<deploy::SweepRun> runs;
+  std::vector<std::string> run_arms;  // parallel to runs
+  for (int k = 0; k < options.seeds; ++k) {
+    const uint64_t seed = options.first_seed + k;
+    for (const auto& arm : arms) {
+      deploy::SweepRun run;
+      run.label = arm + " seed " + std::to_string(seed);
+      run.config = ToyRunConfig(arm, seed, options.steps, options.eval_every, options.overrides);
+      run.run_dir = study_dir / "runs" / (arm + "-s" + std::to_string(seed));
+      runs.push_back(std::move(run));
+      run_arms.push_back(arm);
+    }
+  }
+  std::cout << "study " << options.name << ": " << runs.size() << " runs (" << options.seeds
+            << " seeds x " << arms.size() << " arms, " << options.steps << " steps, evaluation every "
+            << options.eval_every << "), " << options.jobs << " at a time, in " << study_dir.string()
+            << std::endl;
+
+  deploy::SweepOptions sweep;
+  sweep.jobs = options.jobs;
+  sweep.progress = &std::cout;
+  sweep.interrupt = &interrupt;
+  const auto started = std::chrono::steady_clock::now();
+  const std::vector<deploy::SweepResult> results = deploy::RunSweep(runs, sweep);
+  const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+
+  std::vector<study::CurvePoint> points;
+  bool complete = true;
+  for (size_t i = 0; i < results.size(); ++i) {
+    if (!results[i].outcome.completed) {
+      complete = false;
+      continue;
+    }
+    for (const auto& eval : results[i].outcome.curve)
+      points.push_back(study::CurvePointFromEval(runs[i].config.seed(), run_arms[i], eval));
+  }
+  if (!complete) {
+    std::cout << "study interrupted: " << points.size()
+              << " evaluation points of completed runs kept; no report written\n";
+    if (!points.empty()) study::WriteCurves(study_dir / study::kCurvesFile, points);
+    return 130;
+  }
+  study::WriteCurves(study_dir / study::kCurvesFile, points);
+  const int status = study::RunReport(study_dir.string(), std::cout);
+
+  std::ostringstream timing;
+  timing << "\nwall time of the study: " << std::fixed << std::setprecision(1) << wall_s << " s on "
+         << options.jobs << " parallel runs\n";
+  for (const auto& result : results)
+    timing << "  " << std::left << std::setw(22) << result.run.label << std::right << std::setw(8)
+           << std::setprecision(0) << result.run.config.total_steps() / std::max(1e-9, result.outcome.wall_s)
+           << " steps/s  (" << std::setprecision(1) << result.outcome.wall_s << " s)\n";
+  std::cout << timing.str();
+  std::ofstream(study_dir / "timing.txt") << timing.str();
+  return status;
+}
+
+}  // namespace unthrottle::tools
