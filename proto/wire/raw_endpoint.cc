@@ -70,6 +70,8 @@ RawWriter::~RawWriter() { Release(); }
 
 void RawWriter::Release() {
   if (statistics_ != nullptr) dds_delete_statistics(statistics_);
+  // What WriteBatched left waiting goes out; Cyclone lingers to deliver what is unacknowledged.
+  if (writer_ > 0) Flush();
   if (publisher_ > 0) dds_delete(publisher_);  // and its writer
   if (topic_ > 0) dds_delete(topic_);
 }

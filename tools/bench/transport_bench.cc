@@ -3,13 +3,17 @@
 // same size over the same profile, in the same run.
 //
 // For each message kind: this process publishes one message over and over for --seconds
-// (Publisher<Msg>::Publish: protobuf serialisation, envelope, reliable keep-all kData QoS)
-// to a copy of itself started as the receiver (Subscriber<Msg> + WaitSet: take, checks,
-// protobuf parse). When every message is acknowledged, a Control STOP on a second topic
-// ends the receiver, which reports what arrived after its first --warmup seconds. Then
-// `ddsperf pub size N` and `ddsperf sub` (reliable, keep-all) run for --seconds with
-// CYCLONEDDS_URI set to the same profile configuration (with its own discovery tag);
-// ddsperf's per-second receive rates are averaged, leaving out the first and last second.
+// (Publisher<Msg>::Publish, or PublishBatched for "toy-batched": protobuf serialisation,
+// envelope, reliable keep-all kData QoS) to a copy of itself started as the receiver
+// (Subscriber<Msg>::Poll woken by a WaitSet: take, checks, protobuf parse). When every
+// message is acknowledged, a Control STOP on a second topic ends the receiver, which reports
+// the rate of what arrived after its first --warmup seconds. Then `ddsperf pub size N` and
+// `ddsperf sub` (reliable, keep-all) run with CYCLONEDDS_URI set to the same configuration
+// (wire::DomainConfig, with a tag of their own); their rate is taken from the receive totals
+// ddsperf prints each second, between the first and the second-to-last report (the first and
+// last seconds are partial). --rounds alternates the two and keeps the better of each, and
+// the CPU time of both processes per delivered message is shown beside the rates: on a
+// shared machine the rates are noisy, the CPU cost much less so.
 
 #include <limits.h>
 #include <sys/resource.h>
