@@ -58,6 +58,7 @@ RunOutcome LaunchRun(const LaunchOptions& options) {
       std::string body;
       google::protobuf::util::MessageToJsonString(received->message, &body, json);
       stats_log << "{\"sender\":\"" << received->sender << "\",\"stats\":" << body << "}\n";
+      outcome.final_stats[received->sender] = std::move(received->message);
     }
   };
 

@@ -9,6 +9,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <functional>
+#include <map>
 #include <optional>
 #include <string>
 #include <vector>
@@ -48,6 +49,9 @@ struct RunOutcome {
   bool completed = false;              // false when interrupted
   double wall_s = 0;
   int actor_restarts = 0;
+  // The last stats message of every sender ("replay", "learner", "actor/0", ...); each role
+  // publishes one on its way out, so these are its final counters.
+  std::map<std::string, msg::Stats> final_stats;
 };
 
 // Runs to completion (or interrupt). Throws std::runtime_error naming the role that failed

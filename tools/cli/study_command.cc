@@ -1,5 +1,6 @@
 #include "tools/cli/study_command.h"
 
+#include <spdlog/spdlog.h>
 #include <unistd.h>
 
 #include <chrono>
@@ -79,6 +80,7 @@ void AddStudyOptions(CLI::App& command, StudyOptions& options) {
   command.add_option("--jobs", options.jobs, "runs in parallel (default: number of cores)");
   command.add_option("--out", options.out, "study folder (default: studies/<name>-<date>)");
   command.add_option("--set", options.overrides, "override a run field, e.g. sac.backend=\"eigen\"");
+  command.add_flag("--verbose", options.verbose, "print the roles' logs (default: warnings only)");
 }
 
 int RunStudyCommand(StudyOptions options, const std::atomic<bool>& interrupt) {
@@ -87,6 +89,8 @@ int RunStudyCommand(StudyOptions options, const std::atomic<bool>& interrupt) {
     options.steps = 12000;
     options.eval_every = 1500;
   }
+  // Parallel runs' role logs interleave into noise; the progress lines say what matters.
+  if (!options.verbose) spdlog::set_level(spdlog::level::warn);
   if (options.jobs <= 0) options.jobs = static_cast<int>(std::max(1L, sysconf(_SC_NPROCESSORS_ONLN)));
   const std::filesystem::path study_dir = options.out.empty() ? DefaultStudyDir(options.name) : options.out;
   std::filesystem::create_directories(study_dir / "runs");

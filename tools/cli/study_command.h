@@ -24,6 +24,7 @@ struct StudyOptions {
   int jobs = 0;        // 0: the number of cores
   std::string out;     // default: studies/<name>-<date>-<time>
   std::vector<std::string> overrides;  // applied to every run
+  bool verbose = false;                // the roles' info logs (otherwise warnings only)
 };
 
 void AddStudyOptions(CLI::App& command, StudyOptions& options);

@@ -1,0 +1,42 @@
+#pragma once
+// The passes of one linear layer y = W x + b (W row-major [out, in] inside a flat parameter
+// vector) on column-major activations, one column per batch row, and the ReLU between
+// layers. Shared by the actor and the critic pair.
+
+#include <Eigen/Core>
+
+#include "learner/eigen/gemm.h"
+#include "learner/eigen/layout.h"
+
+namespace unthrottle::learner::eigen {
+
+// out = W in + b.
+template <class WeightT, class BiasT, class In, class Out>
+void Affine(const WeightT& weight, const BiasT& bias, const In& in, Out&& out,
+            GemmWorkspace& workspace) {
+  out.colwise() = bias;
+  Gemm(weight, in, out, /*accumulate=*/true, workspace);
+}
+
+// x = max(x, 0) in place.
+template <class X>
+void Relu(X&& x) {
+  x = x.cwiseMax(0.0f);
+}
+
+// delta *= 1[activation > 0]: the ReLU's backward, from its output (as LibTorch does).
+template <class Delta, class Activation>
+void ReluBackward(const Activation& activation, Delta&& delta) {
+  delta.array() = (activation.array() > 0.0f).select(delta.array(), 0.0f);
+}
+
+// dLoss/dW = delta in^T and dLoss/db = sum over columns of delta, written into `gradient`
+// (the parameter vector's layout) at `layer`'s place.
+template <class Delta, class In>
+void AffineGradient(const DenseLayout& layer, const Delta& delta, const In& in, float* gradient,
+                    GemmWorkspace& workspace) {
+  Gemm(delta, in.transpose(), WeightOf(gradient, layer), /*accumulate=*/false, workspace);
+  BiasOf(gradient, layer) = delta.rowwise().sum();
+}
+
+}  // namespace unthrottle::learner::eigen

@@ -1,0 +1,53 @@
+#pragma once
+// Small toy runs for the launcher's tests: real roles, real DDS, small budgets.
+
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+#include "unthrottle/config.pb.h"
+
+namespace unthrottle::deploy::testing {
+
+// A lockstep toy run of `steps` steps, small enough for a test.
+inline config::RunConfig SmallToyRun(uint64_t seed, int64_t steps, const std::string& mode) {
+  config::RunConfig config;
+  config.set_seed(seed);
+  config.set_total_steps(steps);
+  config.set_mode(mode);
+  config.mutable_env()->set_name("double_integrator");
+  config.mutable_replay()->set_learning_starts(300);
+  config.mutable_replay()->set_capacity(10000);
+  config.mutable_eval()->set_eval_every(400);
+  config.mutable_sac()->add_hidden(32);
+  config.mutable_sac()->add_hidden(32);
+  config.mutable_sac()->set_batch_size(64);
+  return config;
+}
+
+inline std::string ReadFile(const std::filesystem::path& path) {
+  std::ifstream in(path);
+  std::stringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
+
+// A fresh folder under the system's temp dir, removed with the object.
+class TempDir {
+ public:
+  explicit TempDir(const std::string& name)
+      : path_(std::filesystem::temp_directory_path() /
+              (name + "-" + std::to_string(::getpid()) + "-" + std::to_string(counter_++))) {
+    std::filesystem::remove_all(path_);
+    std::filesystem::create_directories(path_);
+  }
+  ~TempDir() { std::filesystem::remove_all(path_); }
+  const std::filesystem::path& path() const { return path_; }
+
+ private:
+  static inline int counter_ = 0;
+  std::filesystem::path path_;
+};
+
+}  // namespace unthrottle::deploy::testing
