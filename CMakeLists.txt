@@ -20,6 +20,16 @@ if(UNTHROTTLE_NATIVE)
   endif()
 endif()
 add_compile_options(-Wall -Wextra -Wno-unused-parameter)
+# libFuzzer targets (tests/fuzz, tools/fuzz/run_fuzzers.sh): clang only, and every library
+# instrumented for coverage, ASan and UBSan. Build only the fuzz_* targets in such a tree.
+option(UNTHROTTLE_FUZZ "Build the libFuzzer fuzz targets (clang; instruments everything)" OFF)
+if(UNTHROTTLE_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "UNTHROTTLE_FUZZ needs clang (CC=clang-14 CXX=clang++-14)")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer -g)
+  add_link_options(-fsanitize=address,undefined)
+endif()
 
 find_package(Threads REQUIRED)
 find_package(Protobuf REQUIRED)

@@ -7,6 +7,7 @@
 #include <stdexcept>
 #include <utility>
 
+#include "actors/actor_state_file.h"
 #include "proto/wire/topics.h"
 
 namespace unthrottle::actors {
@@ -37,9 +38,11 @@ double Seconds(std::chrono::steady_clock::duration duration) {
 
 }  // namespace
 
-ActorService::ActorService(const RoleContext& context, uint32_t actor_id)
+ActorService::ActorService(const RoleContext& context, uint32_t actor_id,
+                           ActorServiceOptions options)
     : context_(context),
       actor_id_(actor_id),
+      options_(options),
       name_("actor/" + std::to_string(actor_id)),
       learning_starts_(context.config.replay().learning_starts()),
       updates_per_step_(context.config.replay().updates_per_step()),
@@ -62,9 +65,44 @@ ActorService::ActorService(const RoleContext& context, uint32_t actor_id)
         "actor id " + std::to_string(actor_id) +
         " is outside actor.num_actors = " + std::to_string(context.config.actor().num_actors()));
   }
+  if (!options_.restore) return;
+  const std::filesystem::path path = ActorStatePath(context.run_dir, actor_id);
+  try {
+    saved_ = ReadActorState(path);
+  } catch (const std::runtime_error& error) {
+    spdlog::error("{}: ignoring the saved state: {}", name_, error.what());
+  }
+  if (!saved_) {
+    spdlog::info("{}: no saved state in {}; continuing from what the replay holds", name_,
+                 path.string());
+    return;
+  }
+  const EnvSpec& spec = collector_.spec();
+  std::string misfit;
+  if (saved_->run_id() != context.config.run_id()) misfit = "run " + saved_->run_id();
+  if (saved_->actor_id() != actor_id) misfit = "actor " + std::to_string(saved_->actor_id());
+  if (saved_->env_name() != spec.name || saved_->obs_dim() != static_cast<uint32_t>(spec.obs_dim) ||
+      saved_->act_dim() != static_cast<uint32_t>(spec.act_dim) ||
+      saved_->envs_size() != collector_.num_envs())
+    misfit = "environment " + saved_->env_name() + " x " + std::to_string(saved_->envs_size());
+  if (!misfit.empty()) {
+    spdlog::error("{}: ignoring the saved state {}: it is of {}", name_, path.string(), misfit);
+    saved_.reset();
+    return;
+  }
+  if (saved_->has_policy()) {
+    try {
+      policy_.emplace(saved_->policy());
+      policy_weights_ = saved_->policy();
+    } catch (const std::invalid_argument& error) {
+      spdlog::error("{}: the saved policy does not load: {}", name_, error.what());
+    }
+  }
 }
 
-bool ActorService::Stopped() const { return context_.stop.load() || stop_requested_; }
+bool ActorService::Stopped() const {
+  return context_.stop.load() || stop_requested_ || cut_.has_value();
+}
 
 void ActorService::DrainInputs() {
   while (auto control = control_.Poll()) HandleControl(control->message);
@@ -72,52 +110,145 @@ void ActorService::DrainInputs() {
   // Only the newest weights matter; older ones are not worth loading.
   std::optional<wire::Received<msg::PolicyWeights>> newest;
   while (auto weights = weights_.Poll()) newest = std::move(weights);
-  if (newest) HandleWeights(*newest);
+  if (newest) HandleWeights(std::move(*newest));
 }
 
 void ActorService::HandleControl(const msg::Control& control) {
   if (control.command() == msg::Control::COMMAND_STOP) {
     spdlog::info("{}: STOP received ({})", name_, control.reason());
     stop_requested_ = true;
+  } else if (control.command() == msg::Control::COMMAND_CUT) {
+    spdlog::info("{}: the learner cut the run after update {}", name_, control.update());
+    cut_ = control.update();
   }
 }
 
 void ActorService::HandleCredit(const msg::Credit& credit) {
   if (credit.actor_id() != actor_id_) return;
-  if (!credit_state_ && collector_.steps() == 0 && credit.actor_inserted() > 0) {
-    spdlog::info("{}: resuming after {} steps already in the replay", name_,
-                 credit.actor_inserted());
-    collector_.ResumeAt(credit.actor_inserted());
-    sent_ = credit.actor_inserted();
+  if (!credit_state_) {
+    Reconcile(credit);
+  } else if (credit.replay_instance() != credit_state_->replay_instance()) {
+    CatchUpRestartedReplay(credit);
   }
+  if (!credit_state_ || credit.actor_inserted() != credit_state_->actor_inserted())
+    inserted_changed_ = Clock::now();
   credit_state_ = credit;
+  log_.Acknowledge(credit.actor_inserted(), credit.actor_persisted());
 }
 
-void ActorService::HandleWeights(const wire::Received<msg::PolicyWeights>& weights) {
+void ActorService::Reconcile(const msg::Credit& credit) {
+  const uint64_t have = credit.actor_inserted();
+  if (saved_) {
+    const state::ActorState saved = std::move(*saved_);
+    saved_.reset();
+    ResendLog saved_log(kResendLogBytes);
+    saved_log.Reset(saved.unacknowledged().empty() ? saved.sent()
+                                                   : saved.unacknowledged(0).sent_after() -
+                                                         saved.unacknowledged(0).batch().count());
+    for (const state::SentBatch& sent : saved.unacknowledged())
+      saved_log.Add(sent.batch(), sent.sent_after());
+    std::optional<std::vector<msg::TransitionBatch>> missing;
+    if (saved_log.sent() == saved.sent()) missing = saved_log.After(have);
+    if (missing) {
+      try {
+        const int fresh = collector_.RestoreState(CollectorStateFromProto(saved));
+        sent_ = saved.sent();
+        episodes_ended_ = saved.episodes();
+        log_ = std::move(saved_log);
+        spdlog::info(
+            "{}: resumed from its saved state ({}): {} steps, {} of them sent again, {} "
+            "environments on a fresh episode",
+            name_,
+            saved.cut_update() > 0 ? "cut after update " + std::to_string(saved.cut_update())
+                                   : std::string("saved when stopped"),
+            saved.steps(), saved.sent() - have, fresh);
+        Resend(*missing);
+        return;
+      } catch (const std::invalid_argument& error) {
+        spdlog::error("{}: the saved state does not load: {}", name_, error.what());
+      }
+    } else {
+      spdlog::warn(
+          "{}: the saved state (cut after update {}) has {} transitions sent, the replay "
+          "holds {}: it does not fit",
+          name_, saved.cut_update(), saved.sent(), have);
+    }
+  }
+  if (have > 0) StartOverAt(have);
+}
+
+void ActorService::CatchUpRestartedReplay(const msg::Credit& credit) {
+  const uint64_t have = credit.actor_inserted();
+  if (std::optional<std::vector<msg::TransitionBatch>> missing = log_.After(have)) {
+    spdlog::warn("{}: the replay restarted holding {} of the {} transitions sent; sending {} again",
+                 name_, have, sent_, sent_ - have);
+    Resend(*missing);
+    return;
+  }
+  spdlog::warn(
+      "{}: the replay restarted holding {} of the {} transitions sent, more than the resend log "
+      "keeps; continuing from there with fresh episodes",
+      name_, have, sent_);
+  StartOverAt(have);
+}
+
+void ActorService::StartOverAt(uint64_t have) {
+  spdlog::info("{}: continuing after {} steps already in the replay", name_, have);
+  if (collector_.steps() > 0) collector_ = Collector(context_.config, actor_id_);
+  collector_.ResumeAt(have);
+  pending_.Clear();
+  sent_ = have;
+  log_.Reset(have);
+  ++started_over_;
+}
+
+void ActorService::ResendIfStuck() {
+  if (!credit_state_ || credit_state_->actor_inserted() >= sent_) return;
+  const Clock::time_point now = Clock::now();
+  if (now - inserted_changed_ < kResendAfter || now - last_resend_ < kResendAfter) return;
+  last_resend_ = now;
+  const uint64_t have = credit_state_->actor_inserted();
+  if (std::optional<std::vector<msg::TransitionBatch>> missing = log_.After(have)) {
+    spdlog::warn("{}: the replay holds {} of the {} transitions sent after {} s; sending {} again",
+                 name_, have, sent_, kResendAfter.count(), sent_ - have);
+    Resend(*missing);
+  }
+}
+
+void ActorService::Resend(const std::vector<msg::TransitionBatch>& batches) {
+  if (batches.empty()) return;
+  if (!wire::WaitForMatched(transitions_, 1, kReaderTimeout))
+    throw std::runtime_error(name_ + ": no replay reader on '" + wire::kTransitionsTopic.name +
+                             "' to send " + std::to_string(batches.size()) + " batches again to");
+  for (const msg::TransitionBatch& batch : batches) {
+    transitions_.Publish(batch);
+    resent_ += batch.count();
+  }
+}
+
+void ActorService::HandleWeights(wire::Received<msg::PolicyWeights> weights) {
   const msg::PolicyWeights& message = weights.message;
   const EnvSpec& spec = collector_.spec();
-  const std::string where = name_ + ": weights version " + std::to_string(message.version()) +
-                            " from " + weights.sender + ": ";
-  if (message.obs_dim() != static_cast<uint32_t>(spec.obs_dim) ||
-      message.act_dim() != static_cast<uint32_t>(spec.act_dim)) {
-    throw std::invalid_argument(where + "obs_dim/act_dim " + std::to_string(message.obs_dim()) +
-                                "/" + std::to_string(message.act_dim()) + " but environment '" +
-                                spec.name + "' has " + std::to_string(spec.obs_dim) + "/" +
-                                std::to_string(spec.act_dim));
-  }
   try {
+    RequireSpaces(message, spec.obs_dim, spec.act_dim, spec.name);
     if (policy_) {
       if (message.version() < policy_->version()) {
-        spdlog::warn("{}weights went back from version {} (learner restarted?)", where,
-                     policy_->version());
+        spdlog::warn("{}: weights went back from version {} to {} (learner restarted?)", name_,
+                     policy_->version(), message.version());
       }
       policy_->Load(message);
     } else {
       policy_.emplace(message);
     }
   } catch (const std::invalid_argument& error) {
-    throw std::invalid_argument(where + error.what());
+    // Keeps acting with the policy it has (Load leaves it unchanged on a throw): one bad
+    // message on the weights topic must not end the actor.
+    ++weights_rejected_;
+    spdlog::error("{}: weights version {} from {} rejected: {}", name_, message.version(),
+                  weights.sender, error.what());
+    return;
   }
+  policy_weights_ = std::move(weights.message);
 }
 
 bool ActorService::AwaitFirstWeights() {
@@ -131,7 +262,7 @@ bool ActorService::AwaitFirstWeights() {
                    Seconds(Clock::now() - started));
       return true;
     }
-    if (auto weights = weights_.Take(kPollInterval)) HandleWeights(*weights);
+    if (auto weights = weights_.Take(kPollInterval)) HandleWeights(std::move(*weights));
     if (!policy_ && Clock::now() - last_log >= kLogInterval) {
       last_log = Clock::now();
       spdlog::info("{}: waiting for weights on '{}' ({:.0f} s)", name_, wire::kWeightsTopic.name,
@@ -201,7 +332,10 @@ void ActorService::EndWait() {
 }
 
 void ActorService::Run() {
-  if (!AwaitFirstWeights() || !AwaitReplayReader()) return;
+  if (!AwaitFirstWeights() || !AwaitReplayReader()) {
+    if (cut_ || (context_.stop.load() && options_.save_on_stop)) Suspend("before its first step");
+    return;
+  }
   spdlog::info(
       "{}: stepping {} x '{}' (learning_starts {}, updates_per_step {}, "
       "max_weight_lag {}, total updates {})",
@@ -211,6 +345,10 @@ void ActorService::Run() {
     DrainInputs();
     const Clock::time_point now = Clock::now();
     if (now - last_stats_ >= kStatsInterval) PublishStats(now);
+    if (cut_ || (context_.stop.load() && options_.save_on_stop)) {
+      Suspend(cut_ ? "cut" : "stopped by the host");
+      return;
+    }
     if (Stopped()) {
       EndWait();
       spdlog::info("{}: stopped after {} steps ({} sent)", name_, collector_.steps(), sent_);
@@ -224,12 +362,14 @@ void ActorService::Run() {
     }
     if (!credit_state_ || steps >= credit_state_->max_actor_steps()) {
       BeginWait(Wait::kCredit);
+      ResendIfStuck();
       if (auto credit = credit_.Take(kPollInterval)) HandleCredit(credit->message);
       continue;
     }
     if (static_cast<int64_t>(policy_->version()) < RequiredVersion()) {
       BeginWait(Wait::kWeights);
-      if (auto weights = weights_.Take(kPollInterval)) HandleWeights(*weights);
+      ResendIfStuck();
+      if (auto weights = weights_.Take(kPollInterval)) HandleWeights(std::move(*weights));
       continue;
     }
     EndWait();
@@ -262,12 +402,60 @@ void ActorService::Flush() {
   pending_.set_obs_dim(static_cast<uint32_t>(collector_.spec().obs_dim));
   pending_.set_act_dim(static_cast<uint32_t>(collector_.spec().act_dim));
   pending_.set_actor_steps(collector_.steps());
+  pending_.set_sent_before(sent_);
   transitions_.Publish(pending_);
   sent_ += pending_.count();
+  log_.Add(pending_, sent_);
   pending_.Clear();
 }
 
+void ActorService::Suspend(const char* why) {
+  EndWait();
+  if (!credit_state_) {
+    // Not one step in this start: whatever state was saved before still stands.
+    spdlog::info("{}: {} before the replay's first credit; nothing to save", name_, why);
+    return;
+  }
+  collector_.ReleaseHeld(pending_);
+  Flush();
+  if (!transitions_.WaitForAcknowledgments(kAckTimeout))
+    spdlog::warn("{}: the replay did not acknowledge the last transitions within {} s", name_,
+                 kAckTimeout.count());
+  SaveState();
+  PublishStats(Clock::now());
+  spdlog::info("{}: {} after {} steps ({} sent)", name_, why, collector_.steps(), sent_);
+}
+
+void ActorService::SaveState() {
+  const EnvSpec& spec = collector_.spec();
+  state::ActorState saved;
+  saved.set_format_version(kActorStateFormat);
+  saved.set_run_id(context_.config.run_id());
+  saved.set_actor_id(actor_id_);
+  saved.set_env_name(spec.name);
+  saved.set_obs_dim(static_cast<uint32_t>(spec.obs_dim));
+  saved.set_act_dim(static_cast<uint32_t>(spec.act_dim));
+  saved.set_cut_update(cut_.value_or(0));
+  saved.set_sent(sent_);
+  saved.set_episodes(episodes_ended_);
+  const std::filesystem::path path = ActorStatePath(context_.run_dir, actor_id_);
+  try {
+    CollectorStateToProto(collector_.SaveState(), &saved);
+    if (policy_weights_) *saved.mutable_policy() = *policy_weights_;
+    for (auto& [sent_after, batch] : log_.Unacknowledged()) {
+      state::SentBatch* kept = saved.add_unacknowledged();
+      kept->set_sent_after(sent_after);
+      *kept->mutable_batch() = std::move(batch);
+    }
+    WriteActorState(saved, path);
+    spdlog::info("{}: state saved to {}", name_, path.string());
+  } catch (const std::exception& error) {
+    spdlog::error("{}: state not saved: {}", name_, error.what());
+  }
+}
+
 void ActorService::Finish() {
+  finished_ = true;
   EndWait();
   collector_.ReleaseHeld(pending_);
   Flush();
@@ -309,8 +497,13 @@ void ActorService::PublishStats(Clock::time_point now) {
           0, UpdatesDue(EstimatedGlobalSent()) - static_cast<int64_t>(policy_->version())));
     }
   }
+  values["finished"] = finished_ ? 1.0 : 0.0;
+  values["resent"] = static_cast<double>(resent_);
+  values["started_over"] = static_cast<double>(started_over_);
+  values["resend_log_bytes"] = static_cast<double>(log_.bytes());
   values["credit_gaps"] = static_cast<double>(credit_.stats().gaps);
   values["weights_superseded"] = static_cast<double>(weights_.stats().superseded);
+  values["weights_rejected"] = static_cast<double>(weights_rejected_);
   stats_.Publish(stats);
   last_stats_ = now;
   steps_at_last_stats_ = steps;

@@ -23,7 +23,8 @@
 // 7. Sends the pending batch when it holds actor.flush_transitions transitions, when its
 //    oldest waited actor.flush_ms, and when an episode ended (after which its EpisodeSummary
 //    goes on `episodes`).
-// About once a second it publishes Stats{role "actor/<id>"} on `stats`.
+// About once a second it publishes Stats{role "actor/<id>"} on `stats` ("finished" = 1 in
+// the last one when the budget is used).
 //
 // Known limit: for environments with failure semantics (EnvSpec.has_failures), each blame
 // window holds up to actor.blame_history transitions of the running episode unsent. Under
@@ -34,6 +35,25 @@
 //
 // A restarted actor (its first credit reports actor_inserted > 0) continues its step count
 // from actor_inserted.
+//
+// Resume and faults (the run's state, deploy/run_folder.h):
+// - Control CUT (the learner cut the run), and ctx.stop when save_on_stop is set: the blame
+//   windows are emptied (blame 0), the pending batch is sent, and the actor's state goes to
+//   <run_dir>/actor_state/actor-<id>.state (actors/actor_state_file.h): collector state
+//   (environments mid-episode, random streams, episode counters, steps), the policy it acts
+//   with, and the batches the replay had not acknowledged. Then Run returns. Control STOP
+//   saves nothing (the run is over).
+// - With `restore`, that state is loaded at construction (its policy at once) and applied at
+//   the first credit: when the replay holds exactly the state's transitions, or fewer and
+//   the state's unacknowledged batches bring it up to them (sent again), the actor continues
+//   exactly; otherwise it warns and continues from what the replay holds with fresh episodes.
+// - Every batch sent stays in a ResendLog until the replay's snapshots cover it
+//   (Credit.actor_persisted). When the credit names another replay instance (the replay was
+//   restarted from its newest snapshot), the actor sends again what that replay lacks, or,
+//   when the log no longer reaches back (its memory bound), continues from what the replay
+//   holds with fresh episodes. While it waits, an actor whose sent transitions stay
+//   unacknowledged for kResendAfter sends them again (the replay refuses repeats and holes,
+//   replay/replay_core.h, so this never duplicates or skips).
 
 #include <chrono>
 #include <cstdint>
@@ -41,19 +61,36 @@
 #include <string>
 #include <vector>
 
+#include "actors/actor_state.pb.h"
 #include "actors/collector.h"
 #include "actors/policy/eigen_policy.h"
+#include "actors/resend_log.h"
 #include "common/role_context.h"
 #include "proto/wire/pubsub.h"
 #include "unthrottle/messages.pb.h"
 
 namespace unthrottle::actors {
 
+struct ActorServiceOptions {
+  // Continue from the actor's saved state in the run folder (above).
+  bool restore = false;
+  // Save the state when ctx.stop ends the run. The process main sets it: there only
+  // SIGINT/SIGTERM set ctx.stop.
+  bool save_on_stop = false;
+};
+
 class ActorService {
  public:
-  // Makes the environments and endpoints (so that readers are discoverable before Run).
-  // Throws std::invalid_argument on a bad configuration and wire::WireError from DDS.
-  ActorService(const RoleContext& context, uint32_t actor_id);
+  // Bytes of acknowledged batches the resend log keeps at most. With replay.snapshot_every_s
+  // = 0 nothing is persisted between cuts, and this bound is all the log keeps.
+  static constexpr size_t kResendLogBytes = size_t{16} << 20;
+  static constexpr std::chrono::seconds kResendAfter{5};
+
+  // Makes the environments and endpoints (so that readers are discoverable before Run), and
+  // reads the saved state when restoring (an unreadable or foreign one is logged and
+  // ignored). Throws std::invalid_argument on a bad configuration and wire::WireError from
+  // DDS.
+  ActorService(const RoleContext& context, uint32_t actor_id, ActorServiceOptions options = {});
 
   // Runs the actor until done (see above). Throws std::invalid_argument on weights that do
   // not fit the environment, std::runtime_error when no replay reader appears on
@@ -68,8 +105,21 @@ class ActorService {
   // Takes everything that arrived, without blocking.
   void DrainInputs();
   void HandleCredit(const msg::Credit& credit);
-  void HandleWeights(const wire::Received<msg::PolicyWeights>& weights);
+  void HandleWeights(wire::Received<msg::PolicyWeights> weights);
   void HandleControl(const msg::Control& control);
+  // At the first credit: applies the saved state, or continues from what the replay holds.
+  void Reconcile(const msg::Credit& credit);
+  // The credit names a new replay instance: sends again what it lacks, or starts over there.
+  void CatchUpRestartedReplay(const msg::Credit& credit);
+  // Continues from `have` transitions in the replay with fresh episodes.
+  void StartOverAt(uint64_t have);
+  void Resend(const std::vector<msg::TransitionBatch>& batches);
+  // While waiting: the replay has held fewer transitions than were sent for kResendAfter
+  // (batches to a restarting replay were lost): sends the rest again.
+  void ResendIfStuck();
+  // Cut or stopped by the host: empties the windows, sends everything, saves the state.
+  void Suspend(const char* why);
+  void SaveState();
 
   // False when stopped before the first weights arrived.
   bool AwaitFirstWeights();
@@ -92,6 +142,7 @@ class ActorService {
 
   const RoleContext& context_;
   const uint32_t actor_id_;
+  const ActorServiceOptions options_;
   const std::string name_;  // "actor/<id>"
   // Protocol constants (config): ls, ups, max_weight_lag, U, flush triggers.
   const int64_t learning_starts_;
@@ -110,8 +161,12 @@ class ActorService {
   wire::Subscriber<msg::Control> control_;
 
   std::optional<EigenPolicy> policy_;
-  std::optional<msg::Credit> credit_state_;  // the latest for this actor
-  bool stop_requested_ = false;              // Control STOP
+  std::optional<msg::PolicyWeights> policy_weights_;  // what policy_ was loaded from
+  std::optional<msg::Credit> credit_state_;           // the latest for this actor
+  bool stop_requested_ = false;                       // Control STOP
+  std::optional<uint64_t> cut_;                       // Control CUT: the learner's update
+  std::optional<state::ActorState> saved_;            // restoring: applied at the first credit
+  ResendLog log_{kResendLogBytes};
 
   msg::TransitionBatch pending_;
   Clock::time_point pending_since_;
@@ -127,8 +182,14 @@ class ActorService {
   Clock::time_point wait_started_;
   uint64_t credit_waits_ = 0;
   uint64_t weights_waits_ = 0;
+  uint64_t weights_rejected_ = 0;  // weights messages that failed the policy's checks
   double credit_wait_s_ = 0;
   double weights_wait_s_ = 0;
+  bool finished_ = false;               // the budget is used: Run returns
+  Clock::time_point inserted_changed_;  // when the credit's actor_inserted last changed
+  Clock::time_point last_resend_;
+  uint64_t resent_ = 0;        // transitions sent again to a restored replay
+  uint64_t started_over_ = 0;  // times the actor continued from the replay with fresh episodes
 };
 
 }  // namespace unthrottle::actors

@@ -167,4 +167,81 @@ void Collector::ReleaseHeld(msg::TransitionBatch& out) {
   for (Slot& slot : slots_) slot.window.Flush(msg::FAILURE_NONE, out);
 }
 
+Collector::State Collector::SaveState() const {
+  if (held() > 0) {
+    throw std::logic_error("Collector::SaveState: " + std::to_string(held()) +
+                           " transitions are held in blame windows (ReleaseHeld first)");
+  }
+  State state;
+  state.steps = steps_;
+  state.policy_rng = policy_rng_.state();
+  state.next_episode_id = next_episode_id_;
+  state.next_env = next_env_;
+  const size_t obs_dim = static_cast<size_t>(spec_.obs_dim);
+  for (size_t i = 0; i < slots_.size(); ++i) {
+    const Slot& slot = slots_[i];
+    EnvState& env = state.envs.emplace_back();
+    env.episode_seeds = slot.episode_seeds.state();
+    env.episode_id = slot.episode_id;
+    env.step_in_episode = slot.step_in_episode;
+    env.train_return = slot.train_return;
+    env.score = slot.score;
+    env.obs.assign(obs_.begin() + i * obs_dim, obs_.begin() + (i + 1) * obs_dim);
+    env.env = slot.env->SaveState();
+  }
+  return state;
+}
+
+int Collector::RestoreState(const State& state) {
+  const int k = num_envs();
+  if (static_cast<int>(state.envs.size()) != k) {
+    throw std::invalid_argument("Collector::RestoreState: the state has " +
+                                std::to_string(state.envs.size()) + " environments, this actor " +
+                                std::to_string(k));
+  }
+  if (state.next_env < 0 || state.next_env >= k) {
+    throw std::invalid_argument("Collector::RestoreState: next_env " +
+                                std::to_string(state.next_env) + " outside [0, " +
+                                std::to_string(k) + ")");
+  }
+  for (const EnvState& env : state.envs) {
+    if (static_cast<int>(env.obs.size()) != spec_.obs_dim) {
+      throw std::invalid_argument("Collector::RestoreState: an observation of " +
+                                  std::to_string(env.obs.size()) + " floats, '" + spec_.name +
+                                  "' has " + std::to_string(spec_.obs_dim));
+    }
+  }
+  steps_ = state.steps;
+  policy_rng_ = Rng(state.policy_rng);
+  next_episode_id_ = state.next_episode_id;
+  next_env_ = state.next_env;
+  int fresh = 0;
+  for (int i = 0; i < k; ++i) {
+    Slot& slot = slots_[i];
+    const EnvState& env = state.envs[i];
+    slot.episode_seeds = Rng(env.episode_seeds);
+    bool restored = false;
+    if (env.env) {
+      try {
+        slot.env->RestoreState(*env.env);
+        restored = true;
+      } catch (const std::exception&) {
+        restored = false;
+      }
+    }
+    if (!restored) {
+      StartEpisode(i);
+      ++fresh;
+      continue;
+    }
+    slot.episode_id = env.episode_id;
+    slot.step_in_episode = env.step_in_episode;
+    slot.train_return = env.train_return;
+    slot.score = env.score;
+    std::copy(env.obs.begin(), env.obs.end(),
+              obs_.begin() + static_cast<size_t>(i) * spec_.obs_dim);
+  }
+  return fresh;
+}
+
 }  // namespace unthrottle::actors

@@ -14,6 +14,8 @@
 
 #include <cstdint>
 #include <memory>
+#include <optional>
+#include <string>
 #include <vector>
 
 #include "actors/blame_window.h"
@@ -62,6 +64,35 @@ class Collector {
   // Empties every blame window into `out` with blame 0 (episodes cut short when the actor
   // stops; they did not fail). Their episodes go on if stepped again.
   void ReleaseHeld(msg::TransitionBatch& out);
+
+  // Resuming a run: everything the next Step depends on besides the policy and its
+  // arguments. Per environment: its seed stream, episode bookkeeping, current observation
+  // and, where the environment can save it (Env::SaveState), the running episode.
+  struct EnvState {
+    Rng::State episode_seeds;
+    uint64_t episode_id = 0;
+    uint32_t step_in_episode = 0;
+    double train_return = 0;
+    double score = 0;
+    std::vector<float> obs;          // obs_dim floats
+    std::optional<std::string> env;  // nullopt: the environment cannot save its episode
+  };
+  struct State {
+    uint64_t steps = 0;
+    Rng::State policy_rng;
+    uint64_t next_episode_id = 0;
+    int next_env = 0;
+    std::vector<EnvState> envs;
+  };
+  // Throws std::logic_error while blame windows hold transitions (ReleaseHeld first: a
+  // window's contents are not part of the state).
+  State SaveState() const;
+  // Continues from what SaveState of a collector of the same config and actor returned.
+  // An environment whose episode was not saved, or which refuses it, starts its next episode
+  // (from its restored seed stream) instead; returns how many did. Throws
+  // std::invalid_argument, with nothing changed, when the number of environments, the
+  // observation size or next_env does not fit.
+  int RestoreState(const State& state);
 
  private:
   struct Slot {

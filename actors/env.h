@@ -4,6 +4,8 @@
 
 #include <cstdint>
 #include <memory>
+#include <optional>
+#include <stdexcept>
 #include <string>
 
 #include "unthrottle/config.pb.h"
@@ -22,8 +24,8 @@ struct EnvSpec {
 };
 
 struct StepResult {
-  float reward = 0;      // the training reward
-  double score = 0;      // the step's share of the reported (unshaped) score
+  float reward = 0;  // the training reward
+  double score = 0;  // the step's share of the reported (unshaped) score
   bool terminated = false;
   bool truncated = false;  // the step limit; bootstraps
   msg::FailureKind failure = msg::FAILURE_NONE;
@@ -44,6 +46,19 @@ class Env {
   // `index`-th start.
   virtual int EvaluationEpisodes() const = 0;
   virtual void ResetEvaluation(int index, float* obs) = 0;
+
+  // Resuming a run (`unthrottle run --resume`): the running episode's state as bytes, such
+  // that RestoreState on an environment made from the same config continues it exactly (the
+  // same next observations, rewards and ends for the same actions). nullopt when this
+  // environment cannot (the default): a resumed actor then starts a fresh episode in its
+  // place, with the next seed of that environment's stream.
+  virtual std::optional<std::string> SaveState() const { return std::nullopt; }
+  // Continues the episode SaveState described. Throws std::invalid_argument when `state` is
+  // not what SaveState of this kind of environment writes (the environment is then
+  // unchanged), std::logic_error when the environment cannot restore at all.
+  virtual void RestoreState(const std::string& state) {
+    throw std::logic_error(spec().name + ": cannot restore an episode's state");
+  }
 };
 
 // The environment named by config.name; throws std::invalid_argument naming an unknown one.

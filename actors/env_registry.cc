@@ -7,6 +7,9 @@
 #include <string>
 
 #include "actors/env.h"
+#include "actors/envs/drive/drive_env.h"
+#include "actors/envs/pendulum/pendulum.h"
+#include "actors/envs/python/python_env.h"
 #include "actors/envs/toy/double_integrator.h"
 
 namespace unthrottle::actors {
@@ -22,6 +25,9 @@ std::unique_ptr<Env> Make(const config::EnvConfig& config) {
 const std::map<std::string, EnvFactory>& Registry() {
   static const std::map<std::string, EnvFactory> registry = {
       {"double_integrator", Make<DoubleIntegrator>},
+      {"drive", Make<DriveEnv>},
+      {"pendulum", Make<Pendulum>},
+      {"python", Make<PythonEnv>},
   };
   return registry;
 }

@@ -1,4 +1,4 @@
-// unthrottle-actor --config <resolved run config> --run-dir <dir> --actor-id N
+// unthrottle-actor --config <resolved run config> --run-dir <dir> --actor-id N [--restore]
 
 #include "actors/actor_service.h"
 #include "common/role_main.h"
@@ -7,6 +7,10 @@ int main(int argc, char** argv) {
   return unthrottle::RoleMain(
       argc, argv, "actor", "actor/{id}",
       [](const unthrottle::RoleContext& context, const unthrottle::RoleArgs& args) {
-        unthrottle::actors::ActorService(context, args.actor_id).Run();
+        unthrottle::actors::ActorServiceOptions options;
+        options.restore = args.restore;
+        // Here only SIGINT/SIGTERM set context.stop: save the state so that --restore resumes.
+        options.save_on_stop = true;
+        unthrottle::actors::ActorService(context, args.actor_id, options).Run();
       });
 }

@@ -1,9 +1,9 @@
 #include "common/role_main.h"
 
-#include <CLI/CLI.hpp>
 #include <signal.h>
 #include <spdlog/spdlog.h>
 
+#include <CLI/CLI.hpp>
 #include <atomic>
 #include <iostream>
 
@@ -34,13 +34,15 @@ int RoleMain(int argc, char** argv, const std::string& role, const std::string& 
              const std::function<void(const RoleContext&, const RoleArgs&)>& run) {
   CLI::App app{"unthrottle " + role + " role (normally started by `unthrottle run`)"};
   RoleArgs args;
-  app.add_option("--config", args.config_path, "resolved run config (the run folder's config.txtpb)")
+  app.add_option("--config", args.config_path,
+                 "resolved run config (the run folder's config.txtpb)")
       ->required()
       ->check(CLI::ExistingFile);
   app.add_option("--run-dir", args.run_dir, "run folder")->required();
-  if (role == "actor") app.add_option("--actor-id", args.actor_id, "this actor's index")->required();
-  if (role == "replay")
-    app.add_flag("--restore", args.restore, "resume from the newest complete snapshot");
+  if (role == "actor")
+    app.add_option("--actor-id", args.actor_id, "this actor's index")->required();
+  app.add_flag("--restore", args.restore,
+               "continue from this role's state in the run folder (a resumed or restarted run)");
   CLI11_PARSE(app, argc, argv);
 
   config::RunConfig config;

@@ -16,13 +16,13 @@ struct RoleArgs {
   std::filesystem::path config_path;
   std::filesystem::path run_dir;
   uint32_t actor_id = 0;  // actors only
-  bool restore = false;   // replay only: resume from the newest complete snapshot
+  bool restore = false;   // continue from the role's state in the run folder (resume, restart)
 };
 
-// Parses `--config FILE --run-dir DIR [--actor-id N] [--restore]`, loads the (resolved) run
-// config, installs SIGINT/SIGTERM handlers that set the context's stop flag, creates the
-// participant `sender` ("replay", "actor/3"; {id} is replaced by the actor id) and calls
-// `run`. Returns the exit code: 0 on success, 1 with the error printed on failure, 2 on a bad
+// Parses `--config FILE --run-dir DIR [--actor-id N] [--restore]` (--restore: every role), loads
+// the (resolved) run config, installs SIGINT/SIGTERM handlers that set the context's stop flag,
+// creates the participant `sender` ("replay", "actor/3"; {id} is replaced by the actor id) and
+// calls `run`. Returns the exit code: 0 on success, 1 with the error printed on failure, 2 on a bad
 // command line or configuration.
 int RoleMain(int argc, char** argv, const std::string& role, const std::string& sender,
              const std::function<void(const RoleContext&, const RoleArgs&)>& run);

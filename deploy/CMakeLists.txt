@@ -6,7 +6,7 @@ if(NOT UNTHROTTLE_GIT_COMMIT)
   set(UNTHROTTLE_GIT_COMMIT "unknown")
 endif()
 
-add_library(unthrottle_evaluator STATIC evaluator_service.cc)
+add_library(unthrottle_evaluator STATIC curve_file.cc evaluator_service.cc)
 target_link_libraries(unthrottle_evaluator PUBLIC unthrottle_actors unthrottle_common)
 
 add_executable(unthrottle-evaluator evaluator_main.cc)

@@ -34,38 +34,75 @@ class EmbeddedHost : public RoleHost {
   ~EmbeddedHost() override { Stop(/*grace_s=*/0); }
 
   void Start() override {
+    const bool restore = setup_.restore;
     // The replay first, so that the learner's and actors' writers find their reader early.
-    Add("replay", [](const RoleContext& context) {
-      auto service = std::make_shared<replay::ReplayService>(context);
+    Add("replay", [restore](const RoleContext& context) {
+      replay::ReplayServiceOptions options;
+      options.restore = restore;
+      auto service = std::make_shared<replay::ReplayService>(context, options);
       return [service] { service->Run(); };
     });
-    Add("learner", [](const RoleContext& context) {
-      auto service = std::make_shared<learner::LearnerService>(context);
+    Add("learner", [restore](const RoleContext& context) {
+      learner::LearnerServiceOptions options;
+      options.restore = restore;
+      auto service = std::make_shared<learner::LearnerService>(context, options);
       return [service] { service->Run(); };
     });
-    Add("evaluator", [](const RoleContext& context) {
-      auto service = std::make_shared<EvaluatorService>(context);
+    Add("evaluator", [restore](const RoleContext& context) {
+      EvaluatorServiceOptions options;
+      options.restore = restore;
+      auto service = std::make_shared<EvaluatorService>(context, options);
       return [service] { service->Run(); };
     });
     for (int actor = 0; actor < setup_.config.actor().num_actors(); ++actor) {
-      Add("actor/" + std::to_string(actor), [actor](const RoleContext& context) {
-        auto service = std::make_shared<actors::ActorService>(context, actor);
+      Add("actor/" + std::to_string(actor), [actor, restore](const RoleContext& context) {
+        actors::ActorServiceOptions options;
+        options.restore = restore;
+        auto service = std::make_shared<actors::ActorService>(context, actor, options);
         return [service] { service->Run(); };
       });
     }
   }
 
-  void Check() override {
+  std::vector<RoleExit> Reap() override {
     std::lock_guard<std::mutex> lock(mutex_);
+    std::vector<RoleExit> exits;
     for (const auto& role : roles_) {
+      if (!role->ended || role->reaped) continue;
+      role->reaped = true;
+      RoleExit exit{role->name, !role->error, "returned", {}};
       if (role->error) {
         try {
           std::rethrow_exception(role->error);
         } catch (const std::exception& error) {
-          throw std::runtime_error(role->name + " failed: " + error.what());
+          exit.how = std::string("failed: ") + error.what();
+        } catch (...) {
+          exit.how = "failed";
         }
       }
+      exits.push_back(std::move(exit));
     }
+    return exits;
+  }
+
+  bool CanRestart() const override { return false; }
+  void Restart(const std::string& role) override {
+    throw std::logic_error("launcher: embedded roles are not restarted (" + role + ")");
+  }
+  void Kill(const std::string&) override {}
+
+  int Running() const override {
+    std::lock_guard<std::mutex> lock(mutex_);
+    int running = 0;
+    for (const auto& role : roles_) running += role->ended ? 0 : 1;
+    return running;
+  }
+
+  bool IsRunning(const std::string& name) const override {
+    std::lock_guard<std::mutex> lock(mutex_);
+    for (const auto& role : roles_)
+      if (role->name == name) return !role->ended;
+    return false;
   }
 
   void Stop(double grace_s) override {
@@ -76,8 +113,6 @@ class EmbeddedHost : public RoleHost {
     roles_.clear();
   }
 
-  int actor_restarts() const override { return 0; }
-
  private:
   struct Role {
     std::string name;
@@ -85,6 +120,8 @@ class EmbeddedHost : public RoleHost {
     std::unique_ptr<RoleContext> context;
     std::thread thread;
     std::exception_ptr error;
+    bool ended = false;
+    bool reaped = false;
   };
 
   // Builds the service here, so a configuration error surfaces from Start; runs it on a thread.
@@ -97,20 +134,26 @@ class EmbeddedHost : public RoleHost {
         RoleContext{setup_.config, *role->participant, setup_.run_dir, stop_});
     std::function<void()> run = make(*role->context);
     Role* raw = role.get();
-    role->thread = std::thread([this, raw, run] {
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      roles_.push_back(std::move(role));
+    }
+    raw->thread = std::thread([this, raw, run] {
+      std::exception_ptr error;
       try {
         run();
       } catch (...) {
-        std::lock_guard<std::mutex> lock(mutex_);
-        raw->error = std::current_exception();
+        error = std::current_exception();
       }
+      std::lock_guard<std::mutex> lock(mutex_);
+      raw->error = error;
+      raw->ended = true;
     });
-    roles_.push_back(std::move(role));
   }
 
   HostSetup setup_;
   std::atomic<bool> stop_{false};
-  std::mutex mutex_;
+  mutable std::mutex mutex_;
   std::vector<std::unique_ptr<Role>> roles_;
 };
 

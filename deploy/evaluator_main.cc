@@ -2,8 +2,11 @@
 #include "deploy/evaluator_service.h"
 
 int main(int argc, char** argv) {
-  return unthrottle::RoleMain(argc, argv, "evaluator", "evaluator",
-                              [](const unthrottle::RoleContext& context, const unthrottle::RoleArgs&) {
-                                unthrottle::deploy::EvaluatorService(context).Run();
-                              });
+  return unthrottle::RoleMain(
+      argc, argv, "evaluator", "evaluator",
+      [](const unthrottle::RoleContext& context, const unthrottle::RoleArgs& args) {
+        unthrottle::deploy::EvaluatorServiceOptions options;
+        options.restore = args.restore;
+        unthrottle::deploy::EvaluatorService(context, options).Run();
+      });
 }

@@ -1,12 +1,22 @@
 #pragma once
 // The evaluator role: evaluates every evaluation snapshot deterministically on the run's
 // fixed evaluation set, publishes the result on `eval_results` and appends it to the run's
-// curve (<run_dir>/curve.csv). Returns after the final snapshot, on stop, or on Control STOP.
+// curve (<run_dir>/curve.csv, deploy/curve_file.h). Returns after the final snapshot, on
+// stop, on Control STOP, or on Control CUT (the learner waits for its snapshots to be
+// evaluated before it cuts).
+//
+// Results go to the launcher and the learner (which keeps a snapshot until its result
+// arrives, as its acknowledgment): before publishing, the evaluator waits for both readers.
+// A snapshot already on the curve (the learner publishes one again when it saw no result) is
+// not evaluated twice: its result is published again from the curve.
+//
+// Restoring (a resumed run, a restarted evaluator), it reads the curve first and appends to
+// it; otherwise the first result starts a fresh curve.
 
 #include <filesystem>
-#include <fstream>
-#include <memory>
+#include <map>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "common/role_context.h"
@@ -15,12 +25,23 @@
 
 namespace unthrottle::deploy {
 
+struct EvaluatorServiceOptions {
+  bool restore = false;
+};
+
 class EvaluatorService {
  public:
-  explicit EvaluatorService(const RoleContext& context);
+  // Readers of eval_results a result waits for: the launcher and the learner.
+  static constexpr int kResultReaders = 2;
+
+  // Throws std::invalid_argument for an unknown environment, std::runtime_error for a curve
+  // that does not parse when restoring.
+  explicit EvaluatorService(const RoleContext& context, EvaluatorServiceOptions options = {});
   void Run();
 
  private:
+  // Throws std::invalid_argument when the snapshot's weights do not fit the environment or
+  // fail the policy's checks.
   msg::EvalResult Evaluate(const msg::EvalSnapshot& snapshot);
   void AppendToCurve(const msg::EvalResult& result);
   void PublishStats();
@@ -32,7 +53,11 @@ class EvaluatorService {
   wire::Publisher<msg::Stats> stats_;
   std::filesystem::path curve_path_;
   std::vector<std::string> curve_columns_;  // metric names, fixed by the first result
+  // Every result on the curve, by (env_step, final).
+  std::map<std::pair<uint64_t, bool>, msg::EvalResult> evaluated_;
   uint64_t evaluations_ = 0;
+  uint64_t repeats_ = 0;
+  uint64_t rejected_ = 0;  // snapshots whose weights did not load
   double last_eval_seconds_ = 0;
 };
 

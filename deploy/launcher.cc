@@ -1,24 +1,35 @@
 #include "deploy/launcher.h"
 
+#include <google/protobuf/util/json_util.h>
 #include <spdlog/spdlog.h>
 #include <unistd.h>
 
-#include <google/protobuf/util/json_util.h>
-
 #include <chrono>
 #include <fstream>
+#include <iomanip>
 #include <map>
+#include <set>
+#include <sstream>
 
+#include "common/json_text.h"
 #include "common/run_config.h"
+#include "deploy/curve_file.h"
 #include "deploy/role_host.h"
 #include "deploy/run_folder.h"
+#include "learner/learner_service.h"
 #include "proto/wire/pubsub.h"
 #include "proto/wire/topics.h"
+#include "replay/snapshot.h"
 
 namespace unthrottle::deploy {
 namespace {
 
 using Clock = std::chrono::steady_clock;
+
+// A role that exits cleanly mid-run is judged this long after: a cut may be on its way.
+constexpr std::chrono::seconds kCleanExitGrace{5};
+// How long a suspend may take: the learner's next update, evaluations, snapshots, state.
+constexpr std::chrono::seconds kSuspendTimeout{90};
 
 std::filesystem::path DefaultBinDir() {
   std::error_code error;
@@ -26,107 +37,337 @@ std::filesystem::path DefaultBinDir() {
   return error ? std::filesystem::path(".") : self.parent_path();
 }
 
+double Seconds(Clock::duration duration) { return std::chrono::duration<double>(duration).count(); }
+
+// What a restarted role continues from, for the fault report.
+std::string RestartAction(const std::string& role, const std::filesystem::path& run_dir) {
+  if (role == "learner") {
+    const auto checkpoint = learner::NewestCheckpoint(run_dir);
+    return checkpoint ? "restarted from " + checkpoint->filename().string()
+                      : "restarted from the start (no checkpoint yet)";
+  }
+  if (role == "replay") {
+    const auto snapshots = replay::CompleteSnapshots(replay::SnapshotsDir(run_dir));
+    return snapshots.empty() ? "restarted empty (no snapshot yet); actors send again"
+                             : "restarted from " + snapshots.front().filename().string() +
+                                   "; actors send again what it lacks";
+  }
+  if (role == "evaluator")
+    return "restarted after " + std::to_string(ReadCurve(run_dir / "curve.csv").rows.size()) +
+           " curve rows";
+  return "restarted from the replay's credit";
+}
+
+// The run's watch loop and its bookkeeping.
+class Launch {
+ public:
+  Launch(const LaunchOptions& options, const config::RunConfig& config, RunOutcome& outcome)
+      : options_(options),
+        config_(config),
+        outcome_(outcome),
+        participant_(ParticipantOptions(config)),
+        results_(participant_, wire::kEvalResultsTopic),
+        episodes_(participant_, wire::kEpisodesTopic),
+        stats_(participant_, wire::kStatsTopic),
+        control_in_(participant_, wire::kControlTopic),
+        control_(participant_, wire::kControlTopic),
+        stats_log_(outcome.run_dir / "stats.jsonl", std::ios::app),
+        faults_log_(outcome.run_dir / "faults.txt", std::ios::app) {
+    json_.preserve_proto_field_names = true;
+    for (const msg::EvalResult& row : outcome_.curve) seen_results_.insert(Key(row));
+  }
+
+  void Run(RoleHost& host) {
+    host_ = &host;
+    started_ = Clock::now();
+    RunProgress progress;
+    progress.run_id = config_.run_id();
+    progress.total_steps = config_.total_steps();
+    if (!outcome_.curve.empty()) progress.last_eval = outcome_.curve.back();
+    auto report = [&] {
+      progress.elapsed_s = Seconds(Clock::now() - started_);
+      progress.env_steps = 0;
+      for (const auto& [actor, steps] : steps_by_actor_) progress.env_steps += steps;
+      if (progress.last_eval && progress.last_eval->final())
+        progress.env_steps = config_.total_steps();
+      progress.steps_per_s = progress.elapsed_s > 0 ? progress.env_steps / progress.elapsed_s : 0;
+      if (options_.on_progress) options_.on_progress(progress);
+    };
+    try {
+      host.Start();
+      // A role that hangs before its first stats is as silent as one that hangs later.
+      for (const std::string& role : RoleNames()) last_stats_[role] = Clock::now();
+      auto last_report = Clock::now();
+      while (!final_seen_) {
+        if (options_.interrupt && options_.interrupt->load()) Suspend("interrupted");
+        if (auto result = results_.Take(std::chrono::milliseconds(100))) {
+          if (seen_results_.insert(Key(result->message)).second) {
+            outcome_.curve.push_back(result->message);
+            progress.last_eval = result->message;
+            final_seen_ = result->message.final();
+            report();
+            last_report = Clock::now();
+          }
+        }
+        while (auto episode = episodes_.Poll()) {
+          uint64_t& steps = steps_by_actor_[episode->message.actor_id()];
+          steps = std::max<uint64_t>(steps, episode->message.total_steps());
+        }
+        TakeControl();
+        DrainStats();
+        if (final_seen_) break;
+        for (RoleExit& exit : host.Reap()) HandleExit(std::move(exit));
+        JudgeCleanExits();
+        CheckHeartbeats();
+        if (cut_ && host.Running() == 0) break;
+        if (suspending_ && Clock::now() > suspend_deadline_) {
+          spdlog::warn("launcher: the run did not reach a cut within {} s; stopping it",
+                       kSuspendTimeout.count());
+          break;
+        }
+        if (!suspending_ && !cut_ && host.Running() == 0 && pending_clean_.empty())
+          throw std::runtime_error("every role ended without the final evaluation; see " +
+                                   (outcome_.run_dir / "logs").string());
+        if (Clock::now() - last_report > std::chrono::seconds(1)) {
+          report();
+          last_report = Clock::now();
+        }
+      }
+      outcome_.completed = final_seen_;
+      outcome_.suspended = !final_seen_ && cut_.has_value();
+      outcome_.cut_update = cut_.value_or(0);
+      StopRoles(final_seen_ ? "run complete" : "suspended");
+      DrainStats();
+    } catch (...) {
+      StopRoles("a role failed");
+      throw;
+    }
+  }
+
+ private:
+  std::vector<std::string> RoleNames() const {
+    std::vector<std::string> roles = {"replay", "learner", "evaluator"};
+    for (int actor = 0; actor < config_.actor().num_actors(); ++actor)
+      roles.push_back("actor/" + std::to_string(actor));
+    return roles;
+  }
+
+  static std::pair<uint64_t, bool> Key(const msg::EvalResult& result) {
+    return {result.env_step(), result.final()};
+  }
+
+  static wire::ParticipantOptions ParticipantOptions(const config::RunConfig& config) {
+    wire::ParticipantOptions options;
+    options.run_id = config.run_id();
+    options.sender = "launcher";
+    options.profile = config.dds().profile();
+    options.peers.assign(config.dds().peers().begin(), config.dds().peers().end());
+    options.domain_id = config.dds().domain_id();
+    return options;
+  }
+
+  void Publish(msg::Control::Command command, const std::string& reason) {
+    msg::Control message;
+    message.set_command(command);
+    message.set_reason(reason);
+    try {
+      control_.Publish(message);
+    } catch (const std::exception& error) {
+      spdlog::warn("launcher: could not publish {}: {}", msg::Control::Command_Name(command),
+                   error.what());
+    }
+  }
+
+  void Suspend(const std::string& why) {
+    if (suspending_) return;
+    suspending_ = true;
+    suspend_deadline_ = Clock::now() + kSuspendTimeout;
+    spdlog::info("launcher: {}; asking the learner to cut the run", why);
+    Publish(msg::Control::COMMAND_SUSPEND, why);
+  }
+
+  void TakeControl() {
+    while (auto control = control_in_.Poll()) {
+      if (control->message.command() != msg::Control::COMMAND_CUT) continue;
+      cut_ = control->message.update();
+      suspending_ = true;
+      if (suspend_deadline_ == Clock::time_point{})
+        suspend_deadline_ = Clock::now() + kSuspendTimeout;
+      spdlog::info("launcher: the learner cut the run after update {}", *cut_);
+    }
+  }
+
+  void DrainStats() {
+    while (auto received = stats_.Poll()) {
+      std::string body;
+      google::protobuf::util::MessageToJsonString(received->message, &body, json_);
+      stats_log_ << "{\"sender\":" << JsonQuoted(received->sender) << ",\"stats\":" << body
+                 << "}\n";
+      stats_log_.flush();
+      last_stats_[received->sender] = Clock::now();
+      outcome_.final_stats[received->sender] = std::move(received->message);
+    }
+  }
+
+  void Record(const std::string& role, const std::string& what, const std::string& action) {
+    FaultEvent fault{Seconds(Clock::now() - started_), role, what, action};
+    spdlog::warn("launcher: {}", FormatFault(fault));
+    faults_log_ << FormatFault(fault) << "\n";
+    faults_log_.flush();
+    outcome_.faults.push_back(std::move(fault));
+  }
+
+  // Restarts `exit.role` or gives the run up.
+  void Recover(const RoleExit& exit, const std::string& what) {
+    int& restarts = restarts_[exit.role];
+    const std::string resume_hint =
+        "; continue the run with `unthrottle run --resume " + outcome_.run_dir.string() + "`";
+    if (!host_->CanRestart()) {
+      Record(exit.role, what, "run stopped");
+      throw std::runtime_error(exit.role + " " + what + resume_hint);
+    }
+    if (restarts >= options_.max_restarts) {
+      Record(exit.role, what,
+             "run stopped: restarted " + std::to_string(restarts) + " times already");
+      throw std::runtime_error(exit.role + " " + what + " (restarted " + std::to_string(restarts) +
+                               " times already); see " + exit.log.string() + resume_hint);
+    }
+    ++restarts;
+    if (exit.role.rfind("actor/", 0) == 0) ++outcome_.actor_restarts;
+    Record(exit.role, what + " (log " + exit.log.string() + ")",
+           RestartAction(exit.role, outcome_.run_dir));
+    host_->Restart(exit.role);
+    last_stats_[exit.role] = Clock::now();
+  }
+
+  void HandleExit(RoleExit exit) {
+    last_stats_.erase(exit.role);
+    if (cut_) return;  // every role ends after the cut
+    if (!exit.clean) {
+      if (suspending_) {
+        Record(exit.role, exit.how, "not restarted: the run is being suspended");
+        return;
+      }
+      Recover(exit, exit.how);
+      return;
+    }
+    // An actor ends by itself once its budget is used; the others only after the final
+    // evaluation, a cut or a STOP; a signal from outside makes them end cleanly too.
+    if (exit.role.rfind("actor/", 0) == 0 && Finished(exit.role)) return;
+    pending_clean_.push_back({std::move(exit), Clock::now()});
+  }
+
+  bool Finished(const std::string& actor) const {
+    const auto found = outcome_.final_stats.find(actor);
+    if (found == outcome_.final_stats.end()) return false;
+    const auto value = found->second.values().find("finished");
+    return value != found->second.values().end() && value->second == 1.0;
+  }
+
+  void JudgeCleanExits() {
+    while (!pending_clean_.empty()) {
+      auto& [exit, when] = pending_clean_.front();
+      if (final_seen_ || cut_ || suspending_) {
+        pending_clean_.clear();
+        return;
+      }
+      if (exit.role.rfind("actor/", 0) == 0 && Finished(exit.role)) {
+        pending_clean_.erase(pending_clean_.begin());
+        continue;
+      }
+      if (Clock::now() - when < kCleanExitGrace) return;
+      const RoleExit ended = exit;
+      pending_clean_.erase(pending_clean_.begin());
+      Recover(ended, "exited before the run was done");
+    }
+  }
+
+  void CheckHeartbeats() {
+    if (!host_->CanRestart() || suspending_) return;
+    const auto limit = std::chrono::duration<double>(options_.heartbeat_timeout_s);
+    for (auto it = last_stats_.begin(); it != last_stats_.end();) {
+      if (Clock::now() - it->second < limit || !host_->IsRunning(it->first)) {
+        ++it;
+        continue;
+      }
+      std::ostringstream what;
+      what << "sent no stats for " << options_.heartbeat_timeout_s << " s";
+      Record(it->first, what.str(), "killed (taken for hung)");
+      host_->Kill(it->first);
+      it = last_stats_.erase(it);
+    }
+  }
+
+  void StopRoles(const char* reason) {
+    Publish(msg::Control::COMMAND_STOP, reason);
+    host_->Stop(/*grace_s=*/10.0);
+  }
+
+  const LaunchOptions& options_;
+  const config::RunConfig& config_;
+  RunOutcome& outcome_;
+  wire::Participant participant_;
+  wire::Subscriber<msg::EvalResult> results_;
+  wire::Subscriber<msg::EpisodeSummary> episodes_;
+  wire::Subscriber<msg::Stats> stats_;
+  wire::Subscriber<msg::Control> control_in_;
+  wire::Publisher<msg::Control> control_;
+  // Every role's stats, as they came, so that a finished run can be read back.
+  std::ofstream stats_log_;
+  std::ofstream faults_log_;
+  google::protobuf::util::JsonPrintOptions json_;
+
+  RoleHost* host_ = nullptr;
+  Clock::time_point started_;
+  std::set<std::pair<uint64_t, bool>> seen_results_;
+  std::map<uint32_t, uint64_t> steps_by_actor_;
+  std::map<std::string, Clock::time_point> last_stats_;
+  std::map<std::string, int> restarts_;
+  std::vector<std::pair<RoleExit, Clock::time_point>> pending_clean_;
+  bool final_seen_ = false;
+  bool suspending_ = false;
+  Clock::time_point suspend_deadline_{};
+  std::optional<uint64_t> cut_;
+};
+
 }  // namespace
 
+std::string FormatFault(const FaultEvent& fault) {
+  std::ostringstream line;
+  line << "+" << std::fixed << std::setprecision(1) << fault.at_s << " s " << fault.role << ": "
+       << fault.what << "; " << fault.action;
+  return line.str();
+}
+
 RunOutcome LaunchRun(const LaunchOptions& options) {
-  const config::RunConfig config = ResolveRunConfig(options.config);
   RunOutcome outcome;
+  config::RunConfig config;
+  if (options.resume) {
+    if (options.run_dir.empty()) throw ConfigError("resume: the run folder is required");
+    config = LoadRunForResume(options.run_dir);
+    outcome.run_dir = options.run_dir;
+    outcome.curve = ReadCurve(options.run_dir / "curve.csv").rows;
+    spdlog::info("launcher: resuming run {} in {}: {}", config.run_id(), options.run_dir.string(),
+                 DescribeResumeState(config, options.run_dir));
+    NoteResume(options.run_dir);
+  } else {
+    config = ResolveRunConfig(options.config);
+    outcome.run_dir = options.run_dir.empty()
+                          ? std::filesystem::path(config.output_dir()) / config.run_id()
+                          : options.run_dir;
+    PrepareRunFolder(config, outcome.run_dir);
+  }
   outcome.run_id = config.run_id();
-  outcome.run_dir = options.run_dir.empty()
-                        ? std::filesystem::path(config.output_dir()) / config.run_id()
-                        : options.run_dir;
-  PrepareRunFolder(config, outcome.run_dir);
-
-  wire::ParticipantOptions participant_options;
-  participant_options.run_id = config.run_id();
-  participant_options.sender = "launcher";
-  participant_options.profile = config.dds().profile();
-  participant_options.peers.assign(config.dds().peers().begin(), config.dds().peers().end());
-  participant_options.domain_id = config.dds().domain_id();
-  wire::Participant participant(participant_options);
-  wire::Subscriber<msg::EvalResult> results(participant, wire::kEvalResultsTopic);
-  wire::Subscriber<msg::EpisodeSummary> episodes(participant, wire::kEpisodesTopic);
-  wire::Subscriber<msg::Stats> stats(participant, wire::kStatsTopic);
-  wire::Publisher<msg::Control> control(participant, wire::kControlTopic);
-  // Every role's stats, as they came, so that a finished run can be read back (ratios, waits,
-  // rejected batches, gaps).
-  std::ofstream stats_log(outcome.run_dir / "stats.jsonl");
-  google::protobuf::util::JsonPrintOptions json;
-  json.preserve_proto_field_names = true;
-  auto drain_stats = [&] {
-    while (auto received = stats.Poll()) {
-      std::string body;
-      google::protobuf::util::MessageToJsonString(received->message, &body, json);
-      stats_log << "{\"sender\":\"" << received->sender << "\",\"stats\":" << body << "}\n";
-      outcome.final_stats[received->sender] = std::move(received->message);
-    }
-  };
-
-  const HostSetup setup{config, outcome.run_dir,
-                        options.bin_dir.empty() ? DefaultBinDir() : options.bin_dir,
-                        options.max_actor_restarts};
-  std::unique_ptr<RoleHost> host =
-      config.mode() == "process" ? MakeProcessHost(setup) : MakeEmbeddedHost(setup);
 
   const auto started = Clock::now();
-  RunProgress progress;
-  progress.run_id = config.run_id();
-  progress.total_steps = config.total_steps();
-  std::map<uint32_t, uint64_t> steps_by_actor;
-  auto report = [&] {
-    progress.elapsed_s = std::chrono::duration<double>(Clock::now() - started).count();
-    progress.env_steps = 0;
-    for (const auto& [actor, steps] : steps_by_actor) progress.env_steps += steps;
-    if (progress.last_eval && progress.last_eval->final()) progress.env_steps = config.total_steps();
-    progress.steps_per_s = progress.elapsed_s > 0 ? progress.env_steps / progress.elapsed_s : 0;
-    if (options.on_progress) options.on_progress(progress);
-  };
-
-  auto stop_roles = [&](const char* reason) {
-    msg::Control stop;
-    stop.set_command(msg::Control::COMMAND_STOP);
-    stop.set_reason(reason);
-    try {
-      control.Publish(stop);
-    } catch (const std::exception& error) {
-      spdlog::warn("launcher: could not publish STOP: {}", error.what());
-    }
-    host->Stop(/*grace_s=*/10.0);
-  };
-
-  try {
-    host->Start();
-    auto last_report = Clock::now();
-    bool final_seen = false;
-    while (!final_seen) {
-      if (options.interrupt && options.interrupt->load()) break;
-      if (auto result = results.Take(std::chrono::milliseconds(100))) {
-        outcome.curve.push_back(result->message);
-        progress.last_eval = result->message;
-        final_seen = result->message.final();
-        report();
-        last_report = Clock::now();
-      }
-      while (auto episode = episodes.Poll()) {
-        uint64_t& steps = steps_by_actor[episode->message.actor_id()];
-        steps = std::max<uint64_t>(steps, episode->message.total_steps());
-      }
-      drain_stats();
-      host->Check();
-      if (Clock::now() - last_report > std::chrono::seconds(1)) {
-        report();
-        last_report = Clock::now();
-      }
-    }
-    outcome.completed = final_seen;
-    stop_roles(final_seen ? "run complete" : "interrupted");
-    drain_stats();
-  } catch (...) {
-    stop_roles("a role failed");
-    throw;
-  }
-  outcome.actor_restarts = host->actor_restarts();
-  outcome.wall_s = std::chrono::duration<double>(Clock::now() - started).count();
+  Launch launch(options, config, outcome);
+  const HostSetup setup{config, outcome.run_dir,
+                        options.bin_dir.empty() ? DefaultBinDir() : options.bin_dir,
+                        options.resume};
+  std::unique_ptr<RoleHost> host =
+      config.mode() == "process" ? MakeProcessHost(setup) : MakeEmbeddedHost(setup);
+  launch.Run(*host);
+  outcome.wall_s = Seconds(Clock::now() - started);
   return outcome;
 }
 

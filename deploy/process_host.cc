@@ -1,15 +1,21 @@
 // Process mode: one child process per role, started from the role executables beside the
-// launcher with the run folder's resolved config. A crashed actor is restarted (it resumes
-// from the replay's credit); any other role's crash ends the run with a pointer to its log.
+// launcher with the run folder's resolved config. Restarted roles get --restore.
+//
+// Each child runs in its own process group, so a Ctrl-C at the terminal reaches only the
+// launcher, which then suspends the run at a consistent cut; and each gets SIGTERM when the
+// launcher's thread dies (PR_SET_PDEATHSIG), which makes the roles cut and save their state
+// rather than run on orphaned.
 
 #include <fcntl.h>
 #include <sched.h>
 #include <signal.h>
 #include <spdlog/spdlog.h>
+#include <sys/prctl.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <chrono>
+#include <stdexcept>
 #include <thread>
 
 #include "deploy/role_host.h"
@@ -23,7 +29,6 @@ struct Child {
   std::vector<std::string> extra_args;
   int core = -1;  // pinned core, or -1
   pid_t pid = -1;
-  bool is_actor = false;
 };
 
 std::string LogName(const std::string& role) {
@@ -31,6 +36,11 @@ std::string LogName(const std::string& role) {
   for (char& c : name)
     if (c == '/') c = '-';
   return name + ".log";
+}
+
+std::string How(int status) {
+  if (WIFSIGNALED(status)) return "was killed by signal " + std::to_string(WTERMSIG(status));
+  return "exited with status " + std::to_string(WEXITSTATUS(status));
 }
 
 class ProcessHost : public RoleHost {
@@ -41,50 +51,59 @@ class ProcessHost : public RoleHost {
   void Start() override {
     const int cores = static_cast<int>(std::max(1L, sysconf(_SC_NPROCESSORS_ONLN)));
     int next_core = 0;
-    auto add = [&](std::string name, std::string executable, std::vector<std::string> args,
-                   bool is_actor) {
-      Child child{std::move(name), std::move(executable), std::move(args),
-                  setup_.config.actor().pin_cores() ? next_core++ % cores : -1};
-      child.is_actor = is_actor;
-      children_.push_back(std::move(child));
+    auto add = [&](std::string name, std::string executable, std::vector<std::string> args) {
+      children_.push_back(Child{std::move(name), std::move(executable), std::move(args),
+                                setup_.config.actor().pin_cores() ? next_core++ % cores : -1});
     };
-    add("replay", "unthrottle-replay", {}, false);
-    add("learner", "unthrottle-learner", {}, false);
-    add("evaluator", "unthrottle-evaluator", {}, false);
+    add("replay", "unthrottle-replay", {});
+    add("learner", "unthrottle-learner", {});
+    add("evaluator", "unthrottle-evaluator", {});
     for (int actor = 0; actor < setup_.config.actor().num_actors(); ++actor)
       add("actor/" + std::to_string(actor), "unthrottle-actor",
-          {"--actor-id", std::to_string(actor)}, true);
-    for (Child& child : children_) Spawn(child);
+          {"--actor-id", std::to_string(actor)});
+    for (Child& child : children_) Spawn(child, setup_.restore);
   }
 
-  void Check() override {
+  std::vector<RoleExit> Reap() override {
+    std::vector<RoleExit> exits;
     for (Child& child : children_) {
       if (child.pid <= 0) continue;
       int status = 0;
-      const pid_t done = waitpid(child.pid, &status, WNOHANG);
-      if (done != child.pid) continue;
+      if (waitpid(child.pid, &status, WNOHANG) != child.pid) continue;
       child.pid = -1;
-      const bool clean = WIFEXITED(status) && WEXITSTATUS(status) == 0;
-      // The learner and the evaluator end by themselves after the final evaluation.
-      if (clean && !child.is_actor && child.name != "replay") continue;
-      const std::string how = WIFSIGNALED(status)
-                                  ? "was killed by signal " + std::to_string(WTERMSIG(status))
-                                  : "exited with status " + std::to_string(WEXITSTATUS(status));
-      const std::string log = (setup_.run_dir / "logs" / LogName(child.name)).string();
-      if (child.is_actor && restarts_ < setup_.max_actor_restarts) {
-        ++restarts_;
-        spdlog::warn("launcher: {} {}; restarting it (restart {} of at most {}), log {}",
-                     child.name, how, restarts_, setup_.max_actor_restarts, log);
-        Spawn(child);
-        continue;
-      }
-      throw std::runtime_error(child.name + " " + how + "; see " + log);
+      exits.push_back(RoleExit{child.name, WIFEXITED(status) && WEXITSTATUS(status) == 0,
+                               How(status), LogPath(child)});
     }
+    return exits;
+  }
+
+  bool CanRestart() const override { return true; }
+
+  void Restart(const std::string& role) override {
+    Child& child = Find(role);
+    if (child.pid > 0) throw std::logic_error("launcher: " + role + " is still running");
+    Spawn(child, /*restore=*/true);
+  }
+
+  void Kill(const std::string& role) override {
+    const Child& child = Find(role);
+    if (child.pid > 0) kill(child.pid, SIGKILL);
+  }
+
+  int Running() const override {
+    int running = 0;
+    for (const Child& child : children_) running += child.pid > 0 ? 1 : 0;
+    return running;
+  }
+
+  bool IsRunning(const std::string& role) const override {
+    for (const Child& child : children_)
+      if (child.name == role) return child.pid > 0;
+    return false;
   }
 
   void Stop(double grace_s) override {
-    const auto deadline =
-        std::chrono::steady_clock::now() + std::chrono::duration<double>(grace_s);
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(grace_s);
     auto reap = [&] {
       bool running = false;
       for (Child& child : children_) {
@@ -99,10 +118,10 @@ class ProcessHost : public RoleHost {
     };
     while (reap() && std::chrono::steady_clock::now() < deadline)
       std::this_thread::sleep_for(std::chrono::milliseconds(50));
-    // SIGTERM lets the replay snapshot and the learner checkpoint on the way out.
+    // SIGTERM lets the replay snapshot, the learner cut and the actors save on the way out.
     for (Child& child : children_)
       if (child.pid > 0) kill(child.pid, SIGTERM);
-    const auto term_deadline = std::chrono::steady_clock::now() + std::chrono::seconds(5);
+    const auto term_deadline = std::chrono::steady_clock::now() + std::chrono::seconds(15);
     while (reap() && std::chrono::steady_clock::now() < term_deadline)
       std::this_thread::sleep_for(std::chrono::milliseconds(50));
     for (Child& child : children_) {
@@ -114,10 +133,18 @@ class ProcessHost : public RoleHost {
     }
   }
 
-  int actor_restarts() const override { return restarts_; }
-
  private:
-  void Spawn(Child& child) {
+  Child& Find(const std::string& role) {
+    for (Child& child : children_)
+      if (child.name == role) return child;
+    throw std::logic_error("launcher: no role " + role);
+  }
+
+  std::filesystem::path LogPath(const Child& child) const {
+    return setup_.run_dir / "logs" / LogName(child.name);
+  }
+
+  void Spawn(Child& child, bool restore) {
     const std::string executable = (setup_.bin_dir / child.executable).string();
     if (access(executable.c_str(), X_OK) != 0)
       throw std::runtime_error(executable + ": role executable not found (build it first)");
@@ -125,10 +152,15 @@ class ProcessHost : public RoleHost {
                                   (setup_.run_dir / "config.txtpb").string(), "--run-dir",
                                   setup_.run_dir.string()};
     args.insert(args.end(), child.extra_args.begin(), child.extra_args.end());
-    const std::string log = (setup_.run_dir / "logs" / LogName(child.name)).string();
+    if (restore) args.push_back("--restore");
+    const std::string log = LogPath(child).string();
+    const pid_t parent = getpid();
     const pid_t pid = fork();
     if (pid < 0) throw std::runtime_error("fork failed for " + child.name);
     if (pid == 0) {
+      setpgid(0, 0);
+      prctl(PR_SET_PDEATHSIG, SIGTERM);
+      if (getppid() != parent) _exit(1);  // the launcher died before prctl
       const int fd = open(log.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
       if (fd >= 0) {
         dup2(fd, STDOUT_FILENO);
@@ -148,12 +180,11 @@ class ProcessHost : public RoleHost {
       _exit(127);
     }
     child.pid = pid;
-    spdlog::debug("launcher: started {} (pid {})", child.name, pid);
+    spdlog::debug("launcher: started {} (pid {}){}", child.name, pid, restore ? " restoring" : "");
   }
 
   HostSetup setup_;
   std::vector<Child> children_;
-  int restarts_ = 0;
 };
 
 }  // namespace

@@ -12,8 +12,13 @@
 #include <fstream>
 #include <sstream>
 
+#include "actors/actor_state_file.h"
 #include "actors/env.h"
 #include "common/run_config.h"
+#include "deploy/curve_file.h"
+#include "learner/checkpoint_file.h"
+#include "learner/learner_service.h"
+#include "replay/snapshot.h"
 
 namespace unthrottle::deploy {
 namespace {
@@ -73,8 +78,16 @@ std::string VersionReport() {
 
 void PrepareRunFolder(const config::RunConfig& resolved, const std::filesystem::path& run_dir) {
   std::error_code error;
+  for (const char* earlier : {"curve.csv", "stats.jsonl", "faults.txt", "logs", "checkpoints",
+                              "replay_snapshots", "actor_state"}) {
+    std::filesystem::remove_all(run_dir / earlier, error);
+    if (error)
+      throw std::runtime_error((run_dir / earlier).string() +
+                               ": cannot remove what an earlier run left: " + error.message());
+  }
   std::filesystem::create_directories(run_dir / "logs", error);
-  if (error) throw std::runtime_error(run_dir.string() + ": cannot create run folder: " + error.message());
+  if (error)
+    throw std::runtime_error(run_dir.string() + ": cannot create run folder: " + error.message());
   WriteFile(run_dir / "config.txtpb", FormatRunConfig(resolved));
   char host[256] = {};
   gethostname(host, sizeof(host) - 1);
@@ -86,6 +99,71 @@ void PrepareRunFolder(const config::RunConfig& resolved, const std::filesystem::
        << "started: " << Timestamp("%Y-%m-%dT%H:%M:%S%z") << "\n"
        << VersionReport();
   WriteFile(run_dir / "run_info.txt", info.str());
+}
+
+config::RunConfig LoadRunForResume(const std::filesystem::path& run_dir) {
+  const std::filesystem::path config_path = run_dir / "config.txtpb";
+  std::error_code error;
+  if (!std::filesystem::exists(config_path, error))
+    throw ConfigError(config_path.string() + ": no run to resume here (no config.txtpb)");
+  config::RunConfig config = LoadRunConfig(config_path.string());
+  if (config.run_id().empty() || !config.env().has_obs_dim() || !config.env().has_act_dim())
+    throw ConfigError(config_path.string() +
+                      ": run_id, env.obs_dim and env.act_dim must be set (it is not the "
+                      "config.txtpb `unthrottle run` writes)");
+  config = ResolveRunConfig(std::move(config));
+
+  const std::optional<std::filesystem::path> checkpoint = learner::NewestCheckpoint(run_dir);
+  if (checkpoint) {
+    const ckpt::Checkpoint read = learner::ReadCheckpointFile(*checkpoint);
+    if (read.config().run_id() != config.run_id())
+      throw std::runtime_error(checkpoint->string() + ": a checkpoint of run " +
+                               read.config().run_id() + ", not of " + config.run_id());
+  }
+  if (!checkpoint && replay::CompleteSnapshots(replay::SnapshotsDir(run_dir)).empty())
+    throw std::runtime_error(run_dir.string() +
+                             ": nothing to resume from (no learner checkpoint, no complete "
+                             "replay snapshot)");
+  for (const msg::EvalResult& row : ReadCurve(run_dir / "curve.csv").rows)
+    if (row.final())
+      throw std::runtime_error(run_dir.string() + ": run " + config.run_id() +
+                               " is complete (its curve has the final evaluation)");
+  return config;
+}
+
+std::string DescribeResumeState(const config::RunConfig& config,
+                                const std::filesystem::path& run_dir) {
+  std::ostringstream out;
+  if (const auto checkpoint = learner::NewestCheckpoint(run_dir)) {
+    const ckpt::Checkpoint read = learner::ReadCheckpointFile(*checkpoint);
+    out << "learner " << checkpoint->filename().string() << " (" << read.request_index()
+        << " updates, " << read.env_steps() << " env steps)";
+  } else {
+    out << "learner from the start";
+  }
+  const auto snapshots = replay::CompleteSnapshots(replay::SnapshotsDir(run_dir));
+  out << "; replay "
+      << (snapshots.empty() ? std::string("empty") : snapshots.front().filename().string());
+  for (int actor = 0; actor < config.actor().num_actors(); ++actor) {
+    out << "; actor " << actor << " ";
+    try {
+      const auto saved = actors::ReadActorState(actors::ActorStatePath(run_dir, actor));
+      if (saved)
+        out << "at " << saved->steps() << " steps (cut " << saved->cut_update() << ")";
+      else
+        out << "from the replay";
+    } catch (const std::runtime_error&) {
+      out << "from the replay (its saved state does not read)";
+    }
+  }
+  out << "; curve " << ReadCurve(run_dir / "curve.csv").rows.size() << " rows";
+  return out.str();
+}
+
+void NoteResume(const std::filesystem::path& run_dir) {
+  std::ofstream out(run_dir / "run_info.txt", std::ios::app);
+  out << "resumed: " << Timestamp("%Y-%m-%dT%H:%M:%S%z") << "\n";
+  if (!out) throw std::runtime_error((run_dir / "run_info.txt").string() + ": cannot write");
 }
 
 }  // namespace unthrottle::deploy

@@ -19,6 +19,7 @@ packages=(
   libcli11-dev libspdlog-dev libfmt-dev libzstd-dev
   python3 python3-matplotlib python3-protobuf
   openssl iproute2 procps
+  clang-14 libclang-rt-14-dev   # tools/fuzz/run_fuzzers.sh: libFuzzer with ASan and UBSan
 )
 
 missing=()

@@ -26,6 +26,20 @@ void CheckFinite(const char* field, const float* values, int rows, int columns) 
   }
 }
 
+// Flags the replay stores as exactly 0 or 1 (ALGORITHM.md: d and b are indicators).
+void CheckIndicator(const char* field, const float* values, int rows, int columns) {
+  const long long count = static_cast<long long>(rows) * columns;
+  for (long long i = 0; i < count; ++i) {
+    if (values[i] != 0.0f && values[i] != 1.0f) {
+      const std::string where =
+          columns == 1 ? std::to_string(i)
+                       : std::to_string(i / columns) + ", " + std::to_string(i % columns);
+      throw BatchError("batch." + std::string(field) + "[" + where + "] is " +
+                       std::to_string(values[i]) + ", expected 0 or 1");
+    }
+  }
+}
+
 }  // namespace
 
 BatchView ViewSampleBatch(const msg::SampleBatch& batch, int obs_dim, int act_dim, int batch_size) {
@@ -64,6 +78,8 @@ void CheckBatch(const BatchView& batch, int obs_dim, int act_dim) {
   CheckFinite("next_obs", batch.next_obs, batch.size, obs_dim);
   CheckFinite("terminated", batch.terminated, batch.size, 1);
   CheckFinite("blame", batch.blame, batch.size, act_dim);
+  CheckIndicator("terminated", batch.terminated, batch.size, 1);
+  CheckIndicator("blame", batch.blame, batch.size, act_dim);
 }
 
 }  // namespace unthrottle::learner

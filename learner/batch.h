@@ -35,8 +35,9 @@ class BatchError : public std::invalid_argument {
 // The view is valid while `batch` is alive and unmodified.
 BatchView ViewSampleBatch(const msg::SampleBatch& batch, int obs_dim, int act_dim, int batch_size);
 
-// Throws BatchError naming the first missing array or non-finite value
-// ("batch.next_obs[17, 3] is nan"). O(B * (obs_dim + act_dim)).
+// Throws BatchError naming the first missing array, non-finite value
+// ("batch.next_obs[17, 3] is nan") or terminated / blame flag other than 0 or 1.
+// O(B * (obs_dim + act_dim)).
 void CheckBatch(const BatchView& batch, int obs_dim, int act_dim);
 
 }  // namespace unthrottle::learner

@@ -2,6 +2,7 @@
 
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 #include <string>
@@ -19,13 +20,18 @@ constexpr std::chrono::milliseconds kPollInterval{50};
 constexpr std::chrono::seconds kStatsInterval{1};
 constexpr std::chrono::seconds kMatchLogInterval{5};
 
-std::unique_ptr<LearnerBackend> MakeBackend(const config::RunConfig& config) {
+std::unique_ptr<LearnerBackend> MakeBackend(const config::RunConfig& config,
+                                            const std::optional<ckpt::Checkpoint>& restored) {
   if (!config.env().has_obs_dim() || !config.env().has_act_dim())
     throw std::invalid_argument(
         "env.obs_dim and env.act_dim must be set (the launcher fills them from the "
         "environment into the run folder's config)");
   auto backend = MakeLearnerBackend(config.env().obs_dim(), config.env().act_dim(), config.sac(),
                                     config.seed());
+  if (restored) {
+    backend->LoadCheckpoint(*restored);
+    return backend;
+  }
   if (config.sac().has_warm_start() && !config.sac().warm_start().empty()) {
     const std::string& path = config.sac().warm_start();
     const ckpt::Checkpoint checkpoint = ReadCheckpointFile(path);
@@ -42,7 +48,58 @@ std::unique_ptr<LearnerBackend> MakeBackend(const config::RunConfig& config) {
 
 double Seconds(Clock::duration duration) { return std::chrono::duration<double>(duration).count(); }
 
+// The k of learner-<k>.ckpt, or nullopt for another name.
+std::optional<uint64_t> CheckpointIndex(const std::filesystem::path& path) {
+  const std::string name = path.filename().string();
+  const std::string prefix = "learner-", suffix = ".ckpt";
+  if (name.size() <= prefix.size() + suffix.size() || name.compare(0, prefix.size(), prefix) ||
+      name.compare(name.size() - suffix.size(), suffix.size(), suffix))
+    return std::nullopt;
+  const std::string digits =
+      name.substr(prefix.size(), name.size() - prefix.size() - suffix.size());
+  if (digits.find_first_not_of("0123456789") != std::string::npos) return std::nullopt;
+  return std::stoull(digits);
+}
+
+std::optional<ckpt::Checkpoint> LoadForRestore(const RoleContext& context, bool restore) {
+  if (!restore) return std::nullopt;
+  const std::optional<std::filesystem::path> newest = NewestCheckpoint(context.run_dir);
+  if (!newest) {
+    spdlog::warn("learner: restoring, but {} holds no checkpoint; starting afresh",
+                 (context.run_dir / "checkpoints").string());
+    return std::nullopt;
+  }
+  ckpt::Checkpoint checkpoint = ReadCheckpointFile(*newest);
+  if (checkpoint.config().run_id() != context.config.run_id())
+    throw CheckpointError(newest->string() + ": a checkpoint of run " +
+                          checkpoint.config().run_id() + ", not of " + context.config.run_id());
+  if (checkpoint.request_index() == 0 && checkpoint.updates() > 0)
+    checkpoint.set_request_index(CheckpointIndex(*newest).value_or(checkpoint.updates()));
+  spdlog::info("learner: restoring {} ({} indices done, {} env steps, {} snapshots to evaluate)",
+               newest->string(), checkpoint.request_index(), checkpoint.env_steps(),
+               checkpoint.unacknowledged_snapshots_size());
+  return checkpoint;
+}
+
 }  // namespace
+
+std::optional<std::filesystem::path> NewestCheckpoint(const std::filesystem::path& run_dir) {
+  std::map<uint64_t, std::filesystem::path, std::greater<>> found;
+  std::error_code error;
+  const std::filesystem::path folder = run_dir / "checkpoints";
+  if (!std::filesystem::is_directory(folder, error)) return std::nullopt;
+  for (const auto& entry : std::filesystem::directory_iterator(folder, error))
+    if (const std::optional<uint64_t> k = CheckpointIndex(entry.path())) found[*k] = entry.path();
+  for (const auto& [k, path] : found) {
+    try {
+      ReadCheckpointFile(path);
+      return path;
+    } catch (const CheckpointError& failure) {
+      spdlog::error("learner: skipping checkpoint {}: {}", path.string(), failure.what());
+    }
+  }
+  return std::nullopt;
+}
 
 uint64_t TotalUpdates(const config::RunConfig& config) {
   const int64_t total = config.total_steps();
@@ -52,35 +109,65 @@ uint64_t TotalUpdates(const config::RunConfig& config) {
       std::floor(static_cast<double>(total - starts) * config.replay().updates_per_step()));
 }
 
-LearnerService::LearnerService(const RoleContext& context)
+LearnerService::LearnerService(const RoleContext& context, LearnerServiceOptions options)
     : context_(context),
-      backend_(MakeBackend(context.config)),
+      restored_(LoadForRestore(context, options.restore)),
+      backend_(MakeBackend(context.config, restored_)),
       total_updates_(TotalUpdates(context.config)),
       batch_size_(context.config.sac().batch_size()),
       weights_(context.participant, wire::kWeightsTopic),
       requests_(context.participant, wire::kSampleRequestsTopic),
       snapshots_(context.participant, wire::kEvalSnapshotsTopic),
       stats_(context.participant, wire::kStatsTopic),
+      control_out_(context.participant, wire::kControlTopic),
       batches_(context.participant, wire::kSampleBatchesTopic),
-      control_(context.participant, wire::kControlTopic) {}
+      control_(context.participant, wire::kControlTopic),
+      results_(context.participant, wire::kEvalResultsTopic),
+      repeat_requests_(options.restore) {
+  if (!restored_) return;
+  done_ = restored_->request_index();
+  if (done_ > total_updates_)
+    throw CheckpointError("learner: the checkpoint has " + std::to_string(done_) +
+                          " indices done, this run has only " + std::to_string(total_updates_));
+  applied_ = done_;
+  next_request_ = done_ + 1;
+  env_steps_ = restored_->env_steps();
+  // Every checkpoint is written after the snapshots of its index were published.
+  next_eval_multiple_ = env_steps_ / static_cast<uint64_t>(context.config.eval().eval_every()) + 1;
+  last_checkpoint_ = done_;
+  const auto never = Clock::time_point{};
+  for (const msg::EvalSnapshot& snapshot : restored_->unacknowledged_snapshots())
+    unacknowledged_[{snapshot.env_step(), snapshot.final()}] = {snapshot, never};
+}
 
 void LearnerService::Run() {
-  started_ = last_stats_ = Clock::now();
+  started_ = last_stats_ = last_batch_ = Clock::now();
   const config::RunConfig& config = context_.config;
-  spdlog::info("learner: {} updates ({} backend, {} arm)", total_updates_, config.sac().backend(),
-               config.sac().bypass_off() ? "baseline" : "bypass");
-  PublishWeights();
-  if (config.eval().eval_at_start() && !PublishSnapshot(/*env_step=*/0, /*final=*/false)) {
+  spdlog::info("learner: {} updates ({} backend, {} arm){}", total_updates_, config.sac().backend(),
+               config.sac().bypass_off() ? "baseline" : "bypass",
+               restored_ ? ", resumed after " + std::to_string(done_) : "");
+  if (restored_) {
+    PublishWeightsAfterIndex();
+  } else {
+    PublishWeights();
+    if (config.eval().eval_at_start()) QueueSnapshot(/*env_step=*/0, /*final=*/false);
+  }
+  // A restored learner's queue holds the snapshots its checkpoint had not seen evaluated.
+  if (!SendSnapshots()) {
+    if (SuspendRequested() && !stop_received_) return Cut();
     WriteCheckpoint();
     return;
   }
-  if (total_updates_ > 0) {
+  if (done_ < total_updates_) {
     if (!WaitForReader("sample_requests", [this] { return requests_.MatchedReaders(); })) {
+      if (SuspendRequested() && !stop_received_) return Cut();
       WriteCheckpoint();
       return;
     }
+    requests_matched_ = true;
     const uint64_t prefetch = static_cast<uint64_t>(config.sac().prefetch());
-    while (next_request_ <= std::min(prefetch, total_updates_)) Request(next_request_++);
+    while (next_request_ <= std::min(done_ + prefetch, total_updates_))
+      Request(next_request_++, repeat_requests_);
   }
   while (done_ < total_updates_) {
     if (StopRequested()) {
@@ -89,22 +176,42 @@ void LearnerService::Run() {
       MaybePublishStats(/*force=*/true);
       return;
     }
+    if (SuspendRequested()) {
+      if (!suspend_since_) suspend_since_ = Clock::now();
+      // No update to cut after: the replay is gone (stopped by the same signal), or none came
+      // for long. Cutting while the replay may still serve would not be a consistent cut.
+      const auto idle = requests_.MatchedReaders() == 0 ? kCutIdle : kCutIdleMax;
+      if (Clock::now() - std::max(*suspend_since_, last_batch_) >= idle) return Cut();
+    }
     MaybePublishStats(/*force=*/false);
+    TakeResults(std::chrono::milliseconds(0));
+    RepublishUnacknowledged();
+    ResendOutstandingRequests();
     const auto waiting_since = Clock::now();
     std::optional<wire::Received<msg::SampleBatch>> received = batches_.Take(kPollInterval);
     waiting_ += Clock::now() - waiting_since;
     if (!received) continue;
+    last_batch_ = Clock::now();
     Receive(std::move(received->message));
     for (auto next = pending_.find(done_ + 1); next != pending_.end();
          next = pending_.find(done_ + 1)) {
       const msg::SampleBatch batch = std::move(next->second);
       pending_.erase(next);
       Apply(batch);
+      if (cut_) return;
     }
   }
-  if (!PublishSnapshot(static_cast<uint64_t>(config.total_steps()), /*final=*/true)) {
+  QueueSnapshot(static_cast<uint64_t>(config.total_steps()), /*final=*/true);
+  if (!SendSnapshots()) {
+    if (SuspendRequested() && !stop_received_) return Cut();
     WriteCheckpoint();
     return;
+  }
+  // The launcher waits for the final result: an evaluator that missed a snapshot gets it again.
+  while (!unacknowledged_.empty() && evaluator_seen_ && !StopRequested() && !context_.stop.load()) {
+    MaybePublishStats(/*force=*/false);
+    TakeResults(kPollInterval);
+    RepublishUnacknowledged();
   }
   WriteCheckpoint();
   MaybePublishStats(/*force=*/true);
@@ -112,7 +219,6 @@ void LearnerService::Run() {
 }
 
 bool LearnerService::StopRequested() {
-  if (context_.stop.load()) return true;
   while (std::optional<wire::Received<msg::Control>> control = control_.Poll()) {
     switch (control->message.command()) {
       case msg::Control::COMMAND_STOP:
@@ -121,6 +227,11 @@ bool LearnerService::StopRequested() {
         break;
       case msg::Control::COMMAND_CHECKPOINT:
         WriteCheckpoint();
+        break;
+      case msg::Control::COMMAND_SUSPEND:
+        spdlog::info("learner: SUSPEND from {} ({}): cutting the run after the next update",
+                     control->sender, control->message.reason());
+        suspend_requested_ = true;
         break;
       default:
         break;
@@ -133,7 +244,7 @@ bool LearnerService::WaitForReader(const char* topic, const std::function<int()>
   const auto start = Clock::now();
   auto last_log = start;
   while (matched() < 1) {
-    if (StopRequested()) return false;
+    if (StopRequested() || SuspendRequested()) return false;
     const auto now = Clock::now();
     if (now - start > kMatchTimeout)
       throw std::runtime_error(std::string("learner: no reader matched on ") + topic + " within " +
@@ -142,17 +253,36 @@ bool LearnerService::WaitForReader(const char* topic, const std::function<int()>
       spdlog::info("learner: waiting for a reader on {} ({:.0f} s)", topic, Seconds(now - start));
       last_log = now;
     }
+    MaybePublishStats(/*force=*/false);
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
   }
   return true;
 }
 
-void LearnerService::Request(uint64_t index) {
+void LearnerService::Request(uint64_t index, bool repeat) {
   msg::SampleRequest request;
   request.set_request_index(index);
   request.set_batch_size(static_cast<uint32_t>(batch_size_));
+  request.set_repeat(repeat);
   requests_.Publish(request);
   ++requests_sent_;
+}
+
+void LearnerService::ResendOutstandingRequests() {
+  const auto now = Clock::now();
+  if (now - std::max(last_batch_, last_request_resend_) < kRequestResend || !requests_matched_)
+    return;
+  last_request_resend_ = now;
+  uint64_t resent = 0;
+  for (uint64_t k = done_ + 1; k < next_request_; ++k) {
+    if (pending_.count(k) > 0) continue;
+    Request(k, /*repeat=*/true);
+    ++resent;
+  }
+  requests_resent_ += resent;
+  if (resent > 0)
+    spdlog::info("learner: no batch for {} s; asked again for {} outstanding requests from {}",
+                 kRequestResend.count(), resent, done_ + 1);
 }
 
 void LearnerService::Receive(msg::SampleBatch batch) {
@@ -184,21 +314,33 @@ void LearnerService::Apply(const msg::SampleBatch& batch) {
                   error.what());
   }
   env_steps_ = std::max<uint64_t>(env_steps_, batch.env_steps());
-  if (next_request_ <= total_updates_) Request(next_request_++);
+  if (next_request_ <= total_updates_) Request(next_request_++, repeat_requests_);
 
   const config::RunConfig& config = context_.config;
-  if (done_ % static_cast<uint64_t>(config.sac().weights_every()) == 0 || done_ == total_updates_)
-    PublishWeights();
   const uint64_t eval_every = static_cast<uint64_t>(config.eval().eval_every());
   const uint64_t total_steps = static_cast<uint64_t>(config.total_steps());
   while (next_eval_multiple_ * eval_every <= env_steps_ &&
          next_eval_multiple_ * eval_every < total_steps) {
-    if (!PublishSnapshot(next_eval_multiple_ * eval_every, /*final=*/false)) return;
+    QueueSnapshot(next_eval_multiple_ * eval_every, /*final=*/false);
     ++next_eval_multiple_;
+  }
+  if (!SendSnapshots()) {
+    if (SuspendRequested() && !stop_received_) Cut();
+    return;
   }
   if (config.sac().checkpoint_every() > 0 &&
       done_ % static_cast<uint64_t>(config.sac().checkpoint_every()) == 0)
     WriteCheckpoint();
+  StopRequested();
+  // The cut: weights version k are not out, so in lockstep neither actor nor replay can move.
+  if (SuspendRequested() && done_ < total_updates_) return Cut();
+  PublishWeightsAfterIndex();
+}
+
+void LearnerService::PublishWeightsAfterIndex() {
+  if (done_ % static_cast<uint64_t>(context_.config.sac().weights_every()) == 0 ||
+      done_ == total_updates_)
+    PublishWeights();
 }
 
 const msg::PolicyWeights& LearnerService::CurrentWeights() {
@@ -212,27 +354,84 @@ void LearnerService::PublishWeights() {
   weights_version_ = done_;
 }
 
-bool LearnerService::PublishSnapshot(uint64_t env_step, bool final) {
-  if (!snapshots_matched_) {
-    if (!WaitForReader("eval_snapshots", [this] { return snapshots_.MatchedReaders(); }))
-      return false;
-    snapshots_matched_ = true;
-  }
+void LearnerService::QueueSnapshot(uint64_t env_step, bool final) {
   msg::EvalSnapshot snapshot;
   snapshot.set_env_step(env_step);
   snapshot.set_update(done_);
   snapshot.set_final(final);
   *snapshot.mutable_weights() = CurrentWeights();
-  snapshots_.Publish(snapshot);
-  spdlog::info("learner: {}snapshot at env step {} (update {})", final ? "final " : "", env_step,
-               done_);
+  unacknowledged_[{env_step, final}] = {std::move(snapshot), Clock::time_point{}};
+}
+
+bool LearnerService::SendSnapshots() {
+  const auto queued = [](const auto& item) { return item.second.published == Clock::time_point{}; };
+  if (std::none_of(unacknowledged_.begin(), unacknowledged_.end(), queued)) return true;
+  if (!snapshots_matched_) {
+    if (!WaitForReader("eval_snapshots", [this] { return snapshots_.MatchedReaders(); }))
+      return false;
+    snapshots_matched_ = true;
+  }
+  for (auto& item : unacknowledged_) {
+    if (!queued(item)) continue;
+    Unacknowledged& entry = item.second;
+    snapshots_.Publish(entry.snapshot);
+    entry.published = Clock::now();
+    spdlog::info("learner: {}snapshot at env step {} (update {})",
+                 entry.snapshot.final() ? "final " : "", entry.snapshot.env_step(),
+                 entry.snapshot.update());
+  }
   return true;
 }
 
-void LearnerService::WriteCheckpoint() {
-  if (last_checkpoint_ == done_) return;
+void LearnerService::TakeResults(std::chrono::milliseconds timeout) {
+  if (!evaluator_seen_ && results_.MatchedWriters() > 0) evaluator_seen_ = true;
+  for (auto result = results_.Take(timeout); result; result = results_.Poll())
+    unacknowledged_.erase({result->message.env_step(), result->message.final()});
+}
+
+void LearnerService::RepublishUnacknowledged() {
+  if (unacknowledged_.empty() || snapshots_.MatchedReaders() < 1) return;
+  const auto now = Clock::now();
+  for (auto& [key, entry] : unacknowledged_) {
+    if (entry.published == Clock::time_point{} || now - entry.published < kEvalResend) continue;
+    snapshots_.Publish(entry.snapshot);
+    entry.published = now;
+    ++snapshots_republished_;
+    spdlog::info("learner: snapshot at env step {} (update {}) published again: not evaluated yet",
+                 entry.snapshot.env_step(), entry.snapshot.update());
+  }
+}
+
+void LearnerService::Cut() {
+  cut_ = true;
+  // The curve up to the cut is written before the roles stop (an evaluator that goes first
+  // leaves its snapshots to the checkpoint).
+  const auto deadline = Clock::now() + kCutAckWait;
+  while (!unacknowledged_.empty() && results_.MatchedWriters() > 0 && Clock::now() < deadline) {
+    MaybePublishStats(/*force=*/false);
+    TakeResults(kPollInterval);
+    RepublishUnacknowledged();
+  }
+  WriteCheckpoint(/*force=*/true);
+  msg::Control cut;
+  cut.set_command(msg::Control::COMMAND_CUT);
+  cut.set_reason("suspended after update " + std::to_string(done_));
+  cut.set_update(done_);
+  control_out_.Publish(cut);
+  if (!control_out_.WaitForAcknowledgments(std::chrono::seconds(5)))
+    spdlog::warn("learner: not every role acknowledged the cut within 5 s");
+  MaybePublishStats(/*force=*/true);
+  spdlog::info("learner: cut after {} of {} updates ({} snapshots left to evaluate)", done_,
+               total_updates_, unacknowledged_.size());
+}
+
+void LearnerService::WriteCheckpoint(bool force) {
+  if (!force && last_checkpoint_ == done_) return;
   ckpt::Checkpoint checkpoint = backend_->SaveCheckpoint();
   checkpoint.set_env_steps(env_steps_);
+  checkpoint.set_request_index(done_);
+  for (const auto& [key, entry] : unacknowledged_)
+    *checkpoint.add_unacknowledged_snapshots() = entry.snapshot;
   *checkpoint.mutable_config() = context_.config;
   const std::filesystem::path path =
       context_.run_dir / "checkpoints" / ("learner-" + std::to_string(done_) + ".ckpt");
@@ -270,6 +469,9 @@ void LearnerService::MaybePublishStats(bool force) {
   values["unexpected_batches"] = static_cast<double>(unexpected_);
   values["checkpoints"] = static_cast<double>(checkpoints_written_);
   values["checkpoint_failures"] = static_cast<double>(checkpoint_failures_);
+  values["unacknowledged_snapshots"] = static_cast<double>(unacknowledged_.size());
+  values["snapshots_republished"] = static_cast<double>(snapshots_republished_);
+  values["requests_resent"] = static_cast<double>(requests_resent_);
   values["log_alpha"] = backend_->log_alpha();
   const wire::ReceiveStats& received = batches_.stats();
   values["batch_gaps"] = static_cast<double>(received.gaps);

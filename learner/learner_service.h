@@ -26,13 +26,40 @@
 //   rejections in a row end the role with an error (a replay that serves only garbage).
 // - Stats about once per second: counters, throughput and the mean diagnostics since the
 //   previous publication (learner/diagnostics.h).
-// - Stops on ctx.stop or Control STOP: writes a checkpoint and returns. Control CHECKPOINT
-//   writes one at once.
+// - Stops on Control STOP: writes a checkpoint and returns. Control CHECKPOINT writes one at
+//   once.
+// - After update k, in this order: the next request, the evaluation snapshots, the periodic
+//   checkpoint, the weights. (Snapshots before weights: see the cut.)
+//
+// Resume and faults (deploy/run_folder.h "resume state"):
+// - The cut. Control SUSPEND or ctx.stop (a signal in process mode) asks for a consistent
+//   cut: after the next update k, before weights version k are published, the learner waits
+//   (at most kCutAckWait, while an evaluator is there) until its snapshots are evaluated,
+//   writes checkpoint k, publishes Control CUT{update k} and returns. In lockstep nothing
+//   moves then: the replay has served exactly k requests and holds ls + k transitions, and
+//   the actor has sent them all and waits for version k; each writes its state on CUT. When
+//   no update comes, it cuts where it is: after kCutIdle once the replay's reader is gone
+//   (stopped by the same signal), else after kCutIdleMax.
+// - Evaluation acknowledgments: every published snapshot is kept until an EvalResult for its
+//   (env_step, final) arrives on `eval_results`, and published again every kEvalResend while
+//   an evaluator is matched (a restarted evaluator missed it; the evaluator ignores repeats).
+//   Once an evaluator has been seen, Run returns after the final snapshot only when all are
+//   acknowledged (or on STOP / ctx.stop). Unacknowledged snapshots go into the checkpoint.
+// - With restore, the newest checkpoint of the run (NewestCheckpoint) is loaded instead of
+//   the warm start: done = its request_index, env steps and the evaluation schedule follow
+//   from it, its unacknowledged snapshots are published again, and the weights of version
+//   done are published when the rule above says so. The first requests, done + 1 ..
+//   done + prefetch, and all later ones are marked repeat (replay/replay_core.h): a replay
+//   that served them already serves them again.
+// - Outstanding requests are sent again, marked repeat, when no batch came for
+//   kRequestResend (a restarted replay lost them; a replay that has them pending ignores
+//   the repeat).
 //
 // Checkpoints go to <run_dir>/checkpoints/learner-<k>.ckpt (k = indices done in this run).
 
 #include <chrono>
 #include <cstdint>
+#include <filesystem>
 #include <functional>
 #include <map>
 #include <memory>
@@ -42,6 +69,7 @@
 #include "learner/backend.h"
 #include "learner/diagnostics.h"
 #include "proto/wire/pubsub.h"
+#include "unthrottle/checkpoint.pb.h"
 #include "unthrottle/messages.pb.h"
 
 namespace unthrottle::learner {
@@ -49,37 +77,70 @@ namespace unthrottle::learner {
 // U of the run protocol.
 uint64_t TotalUpdates(const config::RunConfig& config);
 
+// The run's newest checkpoint that reads: <run_dir>/checkpoints/learner-<k>.ckpt with the
+// largest k (unreadable ones are logged and skipped); nullopt when there is none.
+std::optional<std::filesystem::path> NewestCheckpoint(const std::filesystem::path& run_dir);
+
+struct LearnerServiceOptions {
+  // Continue from the run's newest checkpoint (above); start afresh when there is none.
+  bool restore = false;
+};
+
 class LearnerService {
  public:
   static constexpr int kMaxConsecutiveRejections = 16;
   // How long the first publish on a data topic waits for its reader to match.
   static constexpr std::chrono::seconds kMatchTimeout{60};
+  static constexpr std::chrono::seconds kCutAckWait{30};
+  static constexpr std::chrono::seconds kCutIdle{1};
+  static constexpr std::chrono::seconds kCutIdleMax{30};
+  static constexpr std::chrono::seconds kEvalResend{5};
+  static constexpr std::chrono::seconds kRequestResend{5};
 
-  // Builds the backend (from sac.warm_start when set) and the endpoints. Throws
-  // std::invalid_argument on a bad configuration (env.obs_dim / act_dim unset, bad sac
-  // fields), CheckpointError on a bad warm-start file, WireError when an endpoint fails.
-  explicit LearnerService(const RoleContext& context);
+  // Builds the backend (from the newest checkpoint when restoring, else from sac.warm_start
+  // when set) and the endpoints. Throws std::invalid_argument on a bad configuration
+  // (env.obs_dim / act_dim unset, bad sac fields), CheckpointError on a bad warm-start file
+  // or a checkpoint of another run shape, WireError when an endpoint fails.
+  explicit LearnerService(const RoleContext& context, LearnerServiceOptions options = {});
 
   // Runs the protocol above; returns when done or stopped. Throws on a wire failure or when
   // a reader never matches within kMatchTimeout.
   void Run();
 
  private:
+  // Handles control messages; true once a Control STOP arrived.
   bool StopRequested();
-  // Waits until `matched()` is at least 1; false when stopped while waiting.
+  // Control SUSPEND or ctx.stop.
+  bool SuspendRequested() const { return suspend_requested_ || context_.stop.load(); }
+  // Waits until `matched()` is at least 1; false when stopped or suspended while waiting.
   bool WaitForReader(const char* topic, const std::function<int()>& matched);
-  void Request(uint64_t index);
+  void Request(uint64_t index, bool repeat);
   void Receive(msg::SampleBatch batch);
-  // Trains on the batch for index done_ + 1 (or rejects it) and does what follows index k.
+  // Trains on the batch for index done_ + 1 (or rejects it) and does what follows index k;
+  // cuts the run instead of publishing weights k when a suspend is asked for.
   void Apply(const msg::SampleBatch& batch);
   // The actor's weights as version done_, exported once per version.
   const msg::PolicyWeights& CurrentWeights();
+  // Weights version done_ when the protocol publishes them after that index.
+  void PublishWeightsAfterIndex();
   void PublishWeights();
-  bool PublishSnapshot(uint64_t env_step, bool final);
-  void WriteCheckpoint();
+  // Adds a snapshot of the current weights to those awaiting evaluation.
+  void QueueSnapshot(uint64_t env_step, bool final);
+  // Publishes the queued ones (the first time waiting for the evaluator's reader); false
+  // when stopped or suspended while waiting (they stay queued, and go into the checkpoint).
+  bool SendSnapshots();
+  // Takes evaluation results (acknowledgments), waiting at most `timeout`.
+  void TakeResults(std::chrono::milliseconds timeout);
+  void RepublishUnacknowledged();
+  void ResendOutstandingRequests();
+  // The cut: acknowledgments, checkpoint, Control CUT.
+  void Cut();
+  void WriteCheckpoint(bool force = false);
   void MaybePublishStats(bool force);
 
   const RoleContext& context_;
+  // Loaded when restoring (before the backend is built from it).
+  std::optional<ckpt::Checkpoint> restored_;
   std::unique_ptr<LearnerBackend> backend_;
   uint64_t total_updates_ = 0;
   int batch_size_ = 0;
@@ -88,8 +149,26 @@ class LearnerService {
   wire::Publisher<msg::SampleRequest> requests_;
   wire::Publisher<msg::EvalSnapshot> snapshots_;
   wire::Publisher<msg::Stats> stats_;
+  wire::Publisher<msg::Control> control_out_;
   wire::Subscriber<msg::SampleBatch> batches_;
   wire::Subscriber<msg::Control> control_;
+  wire::Subscriber<msg::EvalResult> results_;
+  // A restored learner marks every request repeat: the replay may have served any index it
+  // asks for to the learner before it (a repeat of an index not yet served is served as usual).
+  const bool repeat_requests_;
+
+  struct Unacknowledged {
+    msg::EvalSnapshot snapshot;
+    std::chrono::steady_clock::time_point published;  // {} while queued
+  };
+  // By (env_step, final).
+  std::map<std::pair<uint64_t, bool>, Unacknowledged> unacknowledged_;
+  bool evaluator_seen_ = false;
+  bool suspend_requested_ = false;
+  std::optional<std::chrono::steady_clock::time_point> suspend_since_;
+  bool cut_ = false;
+  std::chrono::steady_clock::time_point last_batch_;
+  std::chrono::steady_clock::time_point last_request_resend_;
 
   bool stop_received_ = false;
   bool requests_matched_ = false;
@@ -115,6 +194,8 @@ class LearnerService {
   uint64_t weights_version_ = 0;
   uint64_t checkpoints_written_ = 0;
   uint64_t checkpoint_failures_ = 0;
+  uint64_t snapshots_republished_ = 0;
+  uint64_t requests_resent_ = 0;
   DiagnosticsAggregator diagnostics_;
 };
 

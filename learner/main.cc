@@ -1,4 +1,4 @@
-// unthrottle-learner --config <resolved run config> --run-dir <dir>
+// unthrottle-learner --config <resolved run config> --run-dir <dir> [--restore]
 
 #include "common/role_main.h"
 #include "learner/learner_service.h"
@@ -6,7 +6,9 @@
 int main(int argc, char** argv) {
   return unthrottle::RoleMain(
       argc, argv, "learner", "learner",
-      [](const unthrottle::RoleContext& context, const unthrottle::RoleArgs&) {
-        unthrottle::learner::LearnerService(context).Run();
+      [](const unthrottle::RoleContext& context, const unthrottle::RoleArgs& args) {
+        unthrottle::learner::LearnerServiceOptions options;
+        options.restore = args.restore;
+        unthrottle::learner::LearnerService(context, options).Run();
       });
 }

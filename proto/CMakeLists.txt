@@ -5,7 +5,8 @@
 set(UNTHROTTLE_PROTOS
   ${CMAKE_CURRENT_SOURCE_DIR}/unthrottle/config.proto
   ${CMAKE_CURRENT_SOURCE_DIR}/unthrottle/messages.proto
-  ${CMAKE_CURRENT_SOURCE_DIR}/unthrottle/checkpoint.proto)
+  ${CMAKE_CURRENT_SOURCE_DIR}/unthrottle/checkpoint.proto
+  ${CMAKE_CURRENT_SOURCE_DIR}/unthrottle/bridge.proto)
 set(PROTO_OUT ${CMAKE_CURRENT_BINARY_DIR}/gen)
 file(MAKE_DIRECTORY ${PROTO_OUT}/unthrottle)
 set(PROTO_SRCS)

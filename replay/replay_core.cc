@@ -54,6 +54,7 @@ RateLimiterOptions LimiterOptionsOf(const config::RunConfig& config) {
 ReplayCore::ReplayCore(const config::RunConfig& config)
     : spec_(SpecOf(config)),
       table_(TableOptionsOf(config, spec_)),
+      repeat_sampler_(DeriveSeed(config.seed(), SeedRole::kReplaySampler, /*actor_id=*/1)),
       limiter_(LimiterOptionsOf(config)) {}
 
 AdmitResult ReplayCore::Admit(const msg::TransitionBatch& batch) {
@@ -64,7 +65,15 @@ AdmitResult ReplayCore::Admit(const msg::TransitionBatch& batch) {
   const uint32_t actor = batch.actor_id();
   const uint64_t count = batch.count();
   const uint64_t stored = limiter_.actor_inserted(actor);
-  if (stored + count > batch.actor_steps()) {
+  if (batch.has_sent_before() && batch.sent_before() > stored) {
+    ++counters_.gap_batches;
+    return {Admission::kRejected,
+            std::to_string(count) + " transitions of actor " + std::to_string(actor) +
+                " after its first " + std::to_string(batch.sent_before()) + ", but " +
+                std::to_string(stored) + " are stored: the ones between are missing"};
+  }
+  if (batch.has_sent_before() ? batch.sent_before() < stored
+                              : stored + count > batch.actor_steps()) {
     ++counters_.duplicate_batches;
     return {Admission::kDuplicate,
             std::to_string(count) + " transitions of actor " + std::to_string(actor) +
@@ -94,6 +103,12 @@ std::optional<std::string> ReplayCore::AddRequest(const msg::SampleRequest& requ
            ": request_index must be >= 1 and batch_size in [1, " +
            std::to_string(kMaxSampleBatchSize) + "]";
   }
+  if (request.repeat() && k <= last_served_index_) {
+    repeats_.emplace(k, request.batch_size());
+    return std::nullopt;
+  }
+  // Asked again for what is about to be served anyway.
+  if (request.repeat() && pending_.count(k) > 0) return std::nullopt;
   if (k <= last_served_index_ || pending_.count(k) > 0) {
     ++counters_.stale_requests;
     return "sample request " + std::to_string(k) + " was already " +
@@ -105,8 +120,22 @@ std::optional<std::string> ReplayCore::AddRequest(const msg::SampleRequest& requ
 }
 
 bool ReplayCore::ServeNext(msg::SampleBatch* out) {
-  if (pending_.empty() || table_.size() == 0) return false;
+  if (table_.size() == 0) return false;
+  if (!repeats_.empty()) {
+    const auto [k, batch_size] = *repeats_.begin();
+    repeats_.erase(repeats_.begin());
+    table_.Sample(k, batch_size, repeat_sampler_, out);
+    out->set_env_steps(limiter_.inserted_total());
+    ++counters_.repeated_requests;
+    return true;
+  }
+  if (pending_.empty()) return false;
   const auto [k, batch_size] = *pending_.begin();
+  while (limiter_.served() + 1 < k) {
+    limiter_.RecordServe();
+    ++counters_.skipped_requests;
+    last_served_index_ = limiter_.served();
+  }
   if (!limiter_.CanServe(k)) return false;
   table_.Sample(k, batch_size, out);
   out->set_env_steps(limiter_.inserted_total());

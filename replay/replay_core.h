@@ -11,7 +11,19 @@
 // stored: an actor restarted from a credit older than its last batch, or a batch sent twice.
 // It is rejected whole as a duplicate; the count of stored transitions per actor
 // (RateLimiter::actor_inserted) is the per-writer sequence that snapshots keep. A batch is
-// stored whole or not at all.
+// stored whole or not at all. A batch that says where it continues the actor's stream
+// (sent_before) must continue exactly what is stored: before it is a duplicate, after it a
+// hole (refused, counted as gap_batches: the actor sends the missing ones again).
+//
+// Faults and resume (deploy/run_folder.h): a request marked `repeat` for an index already
+// served (a learner restarted from an older checkpoint) is served again at once from a
+// second sampler stream (DeriveSeed(seed, kReplaySampler, 1)), so the run's own stream, and
+// with it a lockstep run, is untouched; it counts as repeated_requests, not as progress (a
+// repeat of an index still pending is simply accepted, of one not yet received queued). A
+// request beyond served + 1 while nothing below it is pending (a learner resumed from a
+// checkpoint newer than the snapshot this replay restored) means the learner did the indices
+// between with another replay: they count as served (skipped_requests), which grants the
+// credit they stand for.
 //
 // Cost: Admit O(count * (obs_dim + act_dim)); AddRequest O(log P) with P pending requests;
 // ServeNext O(batch_size * (obs_dim + act_dim) + N log N). Not thread-safe.
@@ -39,6 +51,10 @@ struct ReplayCounters {
   uint64_t duplicate_batches = 0;  // repeated transitions already stored
   uint64_t rejected_requests = 0;  // request_index 0, or batch_size 0 or too large
   uint64_t stale_requests = 0;     // an index already served or already pending
+  // Not kept by snapshots: they count what happened since this replay started.
+  uint64_t gap_batches = 0;        // refused: they would leave a hole in an actor's stream
+  uint64_t repeated_requests = 0;  // served once more for a restarted learner
+  uint64_t skipped_requests = 0;   // counted as served by an earlier replay
 };
 
 enum class Admission { kInserted, kRejected, kDuplicate };
@@ -95,6 +111,8 @@ class ReplayCore {
  private:
   BatchSpec spec_;
   Table table_;
+  Rng repeat_sampler_;
+  std::map<uint64_t, uint32_t> repeats_;  // indices served before, asked again
   RateLimiter limiter_;
   ReplayCounters counters_;
   std::map<uint64_t, uint32_t> pending_;

@@ -1,10 +1,12 @@
 #include "replay/replay_service.h"
 
 #include <spdlog/spdlog.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <utility>
 
+#include "common/seeding.h"
 #include "proto/wire/error.h"
 #include "proto/wire/topics.h"
 #include "replay/snapshot.h"
@@ -30,8 +32,19 @@ bool ShouldLog(uint64_t count) { return count <= kLogFirst || count % kLogEvery 
 
 bool SameCredit(const msg::Credit& a, const msg::Credit& b) {
   return a.max_actor_steps() == b.max_actor_steps() && a.inserted_total() == b.inserted_total() &&
-         a.actor_inserted() == b.actor_inserted() && a.budget_exhausted() == b.budget_exhausted();
+         a.actor_inserted() == b.actor_inserted() && a.budget_exhausted() == b.budget_exhausted() &&
+         a.actor_persisted() == b.actor_persisted();
 }
+
+// Distinct for every start of a replay service (clock and process), never 0.
+uint64_t NewInstance() {
+  const uint64_t now =
+      static_cast<uint64_t>(std::chrono::system_clock::now().time_since_epoch().count());
+  return DeriveSeed(now, SeedRole::kReplaySampler, static_cast<uint64_t>(::getpid())) | 1;
+}
+
+// How long Run waits for its last sample batches to be acknowledged before it returns.
+constexpr auto kAckWait = std::chrono::seconds(5);
 
 double WallTimeS() {
   return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
@@ -66,7 +79,12 @@ ReplayService::ReplayService(const RoleContext& context, ReplayServiceOptions op
       credit_(context.participant, wire::kCreditTopic),
       stats_(context.participant, wire::kStatsTopic),
       waitset_(context.participant),
-      last_credit_(core_.num_actors()) {
+      last_credit_(core_.num_actors()),
+      instance_(NewInstance()),
+      persisted_(core_.num_actors()) {
+  // What a restored core holds came from a complete snapshot.
+  for (uint32_t actor = 0; actor < core_.num_actors(); ++actor)
+    persisted_[actor] = core_.limiter().actor_inserted(actor);
   credit_gate_.expected = static_cast<int>(core_.num_actors());
   waitset_.Attach(transitions_);
   waitset_.Attach(requests_);
@@ -94,8 +112,7 @@ void ReplayService::Run() {
       core_.limiter().options().total_steps, core_.num_actors());
   for (;;) {
     if (context_.stop.load()) {
-      if (options_.snapshot_on_stop) TakeSnapshot("on the way out");
-      PublishStats();
+      FinishForResume("on the way out", options_.snapshot_on_stop);
       spdlog::info("replay: stopped by the host");
       return;
     }
@@ -103,9 +120,15 @@ void ReplayService::Run() {
     if (snapshot_every_s > 0) wake = std::min(wake, next_snapshot);
     const Clock::duration idle =
         std::clamp<Clock::duration>(wake - Clock::now(), Clock::duration::zero(), kMaxIdle);
-    if (ReceiveOnce(idle)) {
+    const Ending ending = ReceiveOnce(idle);
+    if (ending == Ending::kStop) {
       PublishStats();
       spdlog::info("replay: stopped by Control STOP");
+      return;
+    }
+    if (ending == Ending::kCut) {
+      FinishForResume("cut", /*snapshot=*/true);
+      spdlog::info("replay: stopped by the learner's cut");
       return;
     }
     ServeReady();
@@ -122,7 +145,7 @@ void ReplayService::Run() {
   }
 }
 
-bool ReplayService::ReceiveOnce(Clock::duration idle) {
+ReplayService::Ending ReplayService::ReceiveOnce(Clock::duration idle) {
   bool received = false;
   for (int i = 0; i < kDrainLimit; ++i) {
     std::optional<wire::Received<msg::TransitionBatch>> batch = transitions_.Poll();
@@ -137,11 +160,12 @@ bool ReplayService::ReceiveOnce(Clock::duration idle) {
     received = true;
   }
   while (std::optional<wire::Received<msg::Control>> control = control_.Poll()) {
-    if (HandleControl(control->message)) return true;
+    const Ending ending = HandleControl(control->message);
+    if (ending != Ending::kNone) return ending;
     received = true;
   }
   if (!received) waitset_.Wait(idle);
-  return false;
+  return Ending::kNone;
 }
 
 void ReplayService::HandleBatch(const wire::Received<msg::TransitionBatch>& received) {
@@ -176,15 +200,19 @@ void ReplayService::HandleRequest(const wire::Received<msg::SampleRequest>& rece
   ServeReady();
 }
 
-bool ReplayService::HandleControl(const msg::Control& control) {
+ReplayService::Ending ReplayService::HandleControl(const msg::Control& control) {
   switch (control.command()) {
     case msg::Control::COMMAND_STOP:
-      return true;
+      return Ending::kStop;
+    case msg::Control::COMMAND_CUT:
+      spdlog::info("replay: the learner cut the run after update {} ({} served)", control.update(),
+                   core_.limiter().served());
+      return Ending::kCut;
     case msg::Control::COMMAND_SNAPSHOT:
       TakeSnapshot("requested");
-      return false;
+      return Ending::kNone;
     default:
-      return false;
+      return Ending::kNone;
   }
 }
 
@@ -226,6 +254,8 @@ void ReplayService::PublishCredits(Clock::time_point now) {
   for (uint32_t actor = 0; actor < core_.num_actors(); ++actor) {
     std::optional<msg::Credit>& last = last_credit_[actor];
     msg::Credit credit = core_.CreditFor(actor);
+    credit.set_replay_instance(instance_);
+    credit.set_actor_persisted(persisted_[actor]);
     if (last && SameCredit(*last, credit) && !republish) continue;
     try {
       credit_.Publish(credit);
@@ -262,6 +292,9 @@ void ReplayService::PublishStats() {
   values["duplicate_batches"] = static_cast<double>(counters.duplicate_batches);
   values["rejected_requests"] = static_cast<double>(counters.rejected_requests);
   values["stale_requests"] = static_cast<double>(counters.stale_requests);
+  values["gap_batches"] = static_cast<double>(counters.gap_batches);
+  values["repeated_requests"] = static_cast<double>(counters.repeated_requests);
+  values["skipped_requests"] = static_cast<double>(counters.skipped_requests);
   values["transitions_gaps"] = static_cast<double>(transitions_.stats().gaps);
   values["transitions_rejected_envelopes"] = static_cast<double>(transitions_.stats().rejected());
   values["requests_gaps"] = static_cast<double>(requests_.stats().gaps);
@@ -282,6 +315,8 @@ void ReplayService::TakeSnapshot(const char* why) {
   try {
     const std::filesystem::path folder = WriteSnapshot(core_, SnapshotsDir(context_.run_dir));
     ++snapshots_taken_;
+    for (uint32_t actor = 0; actor < core_.num_actors(); ++actor)
+      persisted_[actor] = core_.limiter().actor_inserted(actor);
     spdlog::info("replay: snapshot ({}) {} of {} rows, {} transitions in {:.3f} s", why,
                  folder.string(), core_.table().size(), core_.limiter().inserted_total(),
                  std::chrono::duration<double>(Clock::now() - start).count());
@@ -289,6 +324,14 @@ void ReplayService::TakeSnapshot(const char* why) {
     ++snapshot_failures_;
     spdlog::error("replay: snapshot ({}) failed: {}", why, error.what());
   }
+}
+
+void ReplayService::FinishForResume(const char* why, bool snapshot) {
+  if (snapshot) TakeSnapshot(why);
+  if (!batches_.WaitForAcknowledgments(kAckWait))
+    spdlog::warn("replay: the last sample batches were not acknowledged within {} s",
+                 std::chrono::duration_cast<std::chrono::seconds>(kAckWait).count());
+  PublishStats();
 }
 
 }  // namespace unthrottle::replay

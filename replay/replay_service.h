@@ -9,9 +9,16 @@
 // num_actors, each at most 10 s, logging while it waits. Stats about once per second.
 //
 // Snapshots go to <run_dir>/replay_snapshots/: on Control SNAPSHOT, every
-// replay.snapshot_every_s seconds when positive, and on the way out when ctx.stop ends the run
-// and ReplayServiceOptions::snapshot_on_stop is set. A snapshot that fails is logged and
-// counted; the replay goes on.
+// replay.snapshot_every_s seconds when positive, on Control CUT (the learner cut the run for
+// a resume: the snapshot is this role's resume state, and Run returns), and on the way out
+// when ctx.stop ends the run and ReplayServiceOptions::snapshot_on_stop is set. A snapshot
+// that fails is logged and counted; the replay goes on. Before Run returns on CUT or ctx.stop
+// it waits (at most 5 s) until the sample batches it served are acknowledged, so that the
+// learner's cut and this snapshot agree on what was served.
+//
+// Each credit carries replay_instance (one value per start of this service) and
+// actor_persisted (the actor's transitions in the newest snapshot this service wrote or
+// restored), so actors know what a restarted replay lacks (actors/resend_log.h).
 
 #include <chrono>
 #include <cstdint>
@@ -58,17 +65,19 @@ class ReplayService {
     bool open = false;
   };
 
+  enum class Ending { kNone, kStop, kCut };
   // Handles what is there on the three topics, waiting on them up to `idle` when nothing
-  // is; returns true when a Control STOP arrived.
-  bool ReceiveOnce(Clock::duration idle);
+  // is; returns what ends the run, if a Control STOP or CUT arrived.
+  Ending ReceiveOnce(Clock::duration idle);
   void HandleBatch(const wire::Received<msg::TransitionBatch>& received);
   void HandleRequest(const wire::Received<msg::SampleRequest>& received);
-  // Returns true for STOP.
-  bool HandleControl(const msg::Control& control);
+  Ending HandleControl(const msg::Control& control);
   void ServeReady();
   void PublishCredits(Clock::time_point now);
   void PublishStats();
   void TakeSnapshot(const char* why);
+  // Snapshots (when `snapshot`) and waits for the served batches to be acknowledged.
+  void FinishForResume(const char* why, bool snapshot);
   // Whether `gate` is open, opening it when `matched` readers suffice or its deadline passed.
   bool GateOpen(ReaderGate& gate, int matched, Clock::time_point now);
 
@@ -87,7 +96,9 @@ class ReplayService {
   ReaderGate credit_gate_{"credit", 1, {}, {}};
   std::vector<std::optional<msg::Credit>> last_credit_;
   Clock::time_point next_credit_republish_;
-  msg::SampleBatch batch_;  // reused for every served request
+  msg::SampleBatch batch_;           // reused for every served request
+  uint64_t instance_ = 0;            // Credit.replay_instance
+  std::vector<uint64_t> persisted_;  // per actor: transitions in the newest snapshot
   uint64_t snapshots_taken_ = 0;
   uint64_t snapshot_failures_ = 0;
   uint64_t publish_failures_ = 0;

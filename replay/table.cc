@@ -95,6 +95,11 @@ void Table::Insert(const msg::TransitionBatch& batch) {
 }
 
 void Table::Sample(uint64_t request_index, uint32_t batch_size, msg::SampleBatch* out) {
+  Sample(request_index, batch_size, sampler_, out);
+}
+
+void Table::Sample(uint64_t request_index, uint32_t batch_size, Rng& sampler,
+                   msg::SampleBatch* out) {
   if (cursor_.size == 0) throw std::logic_error("replay table: Sample on an empty table");
   const size_t obs = options_.obs_dim;
   const size_t act = options_.act_dim;
@@ -115,7 +120,7 @@ void Table::Sample(uint64_t request_index, uint32_t batch_size, msg::SampleBatch
   float* out_truncated = sized(out->mutable_truncated(), batch_size);
   float* out_blame = sized(out->mutable_blame(), batch_size * act);
   for (size_t row = 0; row < batch_size; ++row) {
-    const uint64_t slot = sampler_.UniformIndex(cursor_.size);
+    const uint64_t slot = sampler.UniformIndex(cursor_.size);
     std::memcpy(out_obs + row * obs, obs_.data() + slot * obs, obs * sizeof(float));
     std::memcpy(out_action + row * act, action_.data() + slot * act, act * sizeof(float));
     out_reward[row] = reward_[slot];

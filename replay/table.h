@@ -71,6 +71,8 @@ class Table {
   // rejection of Lemire's method), so equal seeds and equal inserts give equal batches.
   // Requires size() > 0.
   void Sample(uint64_t request_index, uint32_t batch_size, msg::SampleBatch* out);
+  // The same with another generator; the table's own sampler is neither used nor advanced.
+  void Sample(uint64_t request_index, uint32_t batch_size, Rng& sampler, msg::SampleBatch* out);
 
   uint64_t capacity() const { return options_.capacity; }
   uint32_t obs_dim() const { return options_.obs_dim; }

@@ -234,4 +234,15 @@ void EigenPolicy::Act(const float* obs, int n, const float* noise, float* action
   }
 }
 
+void RequireSpaces(const msg::PolicyWeights& weights, int obs_dim, int act_dim,
+                   const std::string& env_name) {
+  if (weights.obs_dim() != static_cast<uint32_t>(obs_dim) ||
+      weights.act_dim() != static_cast<uint32_t>(act_dim)) {
+    throw std::invalid_argument("obs_dim/act_dim " + std::to_string(weights.obs_dim()) + "/" +
+                                std::to_string(weights.act_dim()) + " but environment '" +
+                                env_name + "' has " + std::to_string(obs_dim) + "/" +
+                                std::to_string(act_dim));
+  }
+}
+
 }  // namespace unthrottle::actors

@@ -9,6 +9,7 @@
 
 #include <Eigen/Dense>
 #include <cstdint>
+#include <string>
 #include <vector>
 
 #include "unthrottle/messages.pb.h"
@@ -62,5 +63,11 @@ class EigenPolicy {
   std::vector<Matrix> activations_;
   Matrix mu_out_, log_std_out_;
 };
+
+// Throws std::invalid_argument unless `weights` declare the spaces of `env_name`
+// (obs_dim, act_dim): weights of other spaces would make Act read and write past the
+// caller's buffers, so every holder of outside weights checks this before loading them.
+void RequireSpaces(const msg::PolicyWeights& weights, int obs_dim, int act_dim,
+                   const std::string& env_name);
 
 }  // namespace unthrottle::actors

@@ -11,13 +11,13 @@
 #include "common/seeding.h"
 #include "learner/blas_info.h"
 #include "learner/checkpoint_file.h"
+#include "learner/checkpoint_layout.h"
 #include "learner/torch/networks.h"
 #include "learner/torch/sac_step.h"
 
 namespace unthrottle::learner {
 namespace {
 
-constexpr uint32_t kFormatVersion = 1;
 constexpr char kBackendName[] = "torch";
 
 // A view of caller-owned floats; nothing in a gradient step writes to its inputs.
@@ -27,24 +27,7 @@ torch::Tensor View(const float* data, int64_t rows, int64_t columns) {
 
 void ToProto(const std::string& name, const torch::Tensor& tensor, msg::Tensor& out) {
   const torch::Tensor values = tensor.detach().to(torch::kFloat).contiguous();
-  out.set_name(name);
-  for (int64_t size : values.sizes()) out.add_shape(size);
-  out.mutable_data()->Resize(static_cast<int>(values.numel()), 0.0f);
-  std::copy_n(values.data_ptr<float>(), values.numel(), out.mutable_data()->mutable_data());
-}
-
-// Throws CheckpointError unless `proto` holds finite values of `expected`'s shape.
-void CheckTensor(const msg::Tensor& proto, const torch::Tensor& expected, const std::string& what) {
-  const std::vector<int64_t> shape(proto.shape().begin(), proto.shape().end());
-  if (shape != expected.sizes().vec())
-    throw CheckpointError("checkpoint " + what + " has shape " + c10::str(c10::IntArrayRef(shape)) +
-                          ", this learner needs " + c10::str(expected.sizes()));
-  if (proto.data_size() != expected.numel())
-    throw CheckpointError("checkpoint " + what + " has " + std::to_string(proto.data_size()) +
-                          " values for shape " + c10::str(expected.sizes()));
-  for (float value : proto.data())
-    if (!std::isfinite(value))
-      throw CheckpointError("checkpoint " + what + " has a non-finite value");
+  TensorToProto(name, values.sizes().vec(), values.data_ptr<float>(), values.numel(), out);
 }
 
 torch::Tensor FromProto(const msg::Tensor& proto, const torch::Tensor& like) {
@@ -110,7 +93,7 @@ class TorchBackend final : public LearnerBackend {
 
   ckpt::Checkpoint SaveCheckpoint() const override {
     ckpt::Checkpoint checkpoint;
-    checkpoint.set_format_version(kFormatVersion);
+    checkpoint.set_format_version(kCheckpointFormatVersion);
     checkpoint.set_backend(kBackendName);
     checkpoint.set_obs_dim(params_.obs_dim);
     checkpoint.set_act_dim(params_.act_dim);
@@ -130,41 +113,9 @@ class TorchBackend final : public LearnerBackend {
 
   void LoadCheckpoint(const ckpt::Checkpoint& checkpoint) override {
     // Everything is checked before anything is changed.
-    if (checkpoint.format_version() != kFormatVersion)
-      throw CheckpointError("checkpoint format version " +
-                            std::to_string(checkpoint.format_version()) + " is not " +
-                            std::to_string(kFormatVersion));
-    const std::vector<int> hidden(checkpoint.hidden().begin(), checkpoint.hidden().end());
-    if (static_cast<int>(checkpoint.obs_dim()) != params_.obs_dim ||
-        static_cast<int>(checkpoint.act_dim()) != params_.act_dim || hidden != params_.hidden)
-      throw CheckpointError("checkpoint is for obs_dim " + std::to_string(checkpoint.obs_dim()) +
-                            ", act_dim " + std::to_string(checkpoint.act_dim()) + ", hidden " +
-                            c10::str(hidden) + "; this learner has " +
-                            std::to_string(params_.obs_dim) + ", " +
-                            std::to_string(params_.act_dim) + ", " + c10::str(params_.hidden));
     const auto parameters = AllParameters();
-    std::map<std::string, const msg::Tensor*> stored;
-    for (const auto& tensor : checkpoint.parameters())
-      if (!stored.emplace(tensor.name(), &tensor).second)
-        throw CheckpointError("checkpoint has parameter " + tensor.name() + " twice");
-    for (const auto& [name, tensor] : parameters) {
-      const auto found = stored.find(name);
-      if (found == stored.end()) throw CheckpointError("checkpoint lacks parameter " + name);
-      CheckTensor(*found->second, tensor, "parameter " + name);
-    }
-    if (stored.size() != parameters.size()) {
-      for (const auto& [name, tensor] : stored) {
-        bool known = false;
-        for (const auto& parameter : parameters) known = known || parameter.first == name;
-        if (!known) throw CheckpointError("checkpoint has unknown parameter " + name);
-      }
-    }
-    CheckOptimizer(checkpoint.actor_optimizer(), *model_.actor_optimizer, ActorNames(), "actor");
-    CheckOptimizer(checkpoint.critic_optimizer(), *model_.critic_optimizer, CriticNames(),
-                   "critic");
-    CheckOptimizer(checkpoint.alpha_optimizer(), *model_.alpha_optimizer, {"log_alpha"}, "alpha");
-    if (!std::isfinite(checkpoint.log_alpha()))
-      throw CheckpointError("checkpoint log_alpha is not finite");
+    std::map<std::string, const msg::Tensor*> stored =
+        CheckCheckpoint(checkpoint, params_, Layout(parameters));
     const bool restore_generator = checkpoint.backend() == kBackendName;
     torch::Tensor generator_state;
     if (restore_generator) {
@@ -249,28 +200,23 @@ class TorchBackend final : public LearnerBackend {
     }
   }
 
-  static void CheckOptimizer(const ckpt::OptimizerState& stored,
-                             const torch::optim::Adam& optimizer,
-                             const std::vector<std::string>& names, const std::string& which) {
-    const auto& parameters = optimizer.param_groups().at(0).params();
-    std::vector<bool> seen(names.size(), false);
-    for (const auto& slot : stored.slots()) {
-      const auto at = std::find(names.begin(), names.end(), slot.name());
-      if (at == names.end())
-        throw CheckpointError("checkpoint " + which +
-                              " optimiser has a slot for unknown parameter " + slot.name());
-      const size_t index = static_cast<size_t>(at - names.begin());
-      if (seen[index])
-        throw CheckpointError("checkpoint " + which + " optimiser has " + slot.name() + " twice");
-      seen[index] = true;
-      if (slot.step() < 0)
-        throw CheckpointError("checkpoint " + which + " optimiser step of " + slot.name() +
-                              " is negative");
-      CheckTensor(slot.exp_avg(), parameters[index],
-                  which + " optimiser exp_avg of " + slot.name());
-      CheckTensor(slot.exp_avg_sq(), parameters[index],
-                  which + " optimiser exp_avg_sq of " + slot.name());
-    }
+  CheckpointLayout Layout(
+      const std::vector<std::pair<std::string, torch::Tensor>>& parameters) const {
+    CheckpointLayout layout;
+    for (const auto& [name, tensor] : parameters)
+      layout.parameters.push_back({name, tensor.sizes().vec()});
+    const auto slots = [](const torch::optim::Adam& optimizer,
+                          const std::vector<std::string>& names) {
+      const auto& tensors = optimizer.param_groups().at(0).params();
+      std::vector<NamedShape> named;
+      for (size_t i = 0; i < names.size(); ++i)
+        named.push_back({names[i], tensors[i].sizes().vec()});
+      return named;
+    };
+    layout.actor_optimizer = slots(*model_.actor_optimizer, ActorNames());
+    layout.critic_optimizer = slots(*model_.critic_optimizer, CriticNames());
+    layout.alpha_optimizer = slots(*model_.alpha_optimizer, {"log_alpha"});
+    return layout;
   }
 
   static void LoadOptimizer(const ckpt::OptimizerState& stored, torch::optim::Adam& optimizer,

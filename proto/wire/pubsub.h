@@ -65,8 +65,10 @@ class Publisher {
 template <class Msg>
 class Subscriber {
  public:
-  Subscriber(Participant& participant, const TopicSpec& topic)
-      : reader_(participant, topic, MessageTypeIdOf<Msg>()) {}
+  // `kind`: a role of the run (the topic's QoS) or an observer that never slows the writers.
+  Subscriber(Participant& participant, const TopicSpec& topic,
+             ReaderKind kind = ReaderKind::kMember)
+      : reader_(participant, topic, MessageTypeIdOf<Msg>(), kind) {}
 
   // The next valid message, waiting at most `timeout` in total; nullopt on timeout.
   std::optional<Received<Msg>> Take(std::chrono::nanoseconds timeout) {

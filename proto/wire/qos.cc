@@ -37,7 +37,14 @@ Qos WriterQos(const TopicSpec& topic) {
   return qos;
 }
 
-Qos ReaderQos(const TopicSpec& topic) {
+Qos ReaderQos(const TopicSpec& topic, ReaderKind kind) {
+  if (kind == ReaderKind::kObserver) {
+    Qos qos(dds_create_qos());
+    dds_qset_reliability(qos.get(), DDS_RELIABILITY_BEST_EFFORT, 0);
+    dds_qset_durability(qos.get(), DDS_DURABILITY_VOLATILE);
+    dds_qset_history(qos.get(), DDS_HISTORY_KEEP_LAST, kObserverDepth);
+    return qos;
+  }
   Qos qos = Common(topic);
   if (topic.kind == TopicKind::kData) {
     // The envelope has no key: one instance holds every sample.

@@ -22,9 +22,10 @@ using Qos = std::unique_ptr<dds_qos_t, QosDeleter>;
 // the profile) and, through acknowledgements, by its readers' resource limits.
 Qos WriterQos(const TopicSpec& topic);
 
-// Reliable; kLatestState: transient-local, keep-last 1; kData: volatile, keep-all, at most
-// `topic.max_samples` samples held.
-Qos ReaderQos(const TopicSpec& topic);
+// kMember: reliable; kLatestState: transient-local, keep-last 1; kData: volatile, keep-all, at
+// most `topic.max_samples` samples held. kObserver: best-effort, volatile, keep-last
+// kObserverDepth (matches every writer's QoS and never holds one back).
+Qos ReaderQos(const TopicSpec& topic, ReaderKind kind = ReaderKind::kMember);
 
 // Publisher and subscriber QoS: the one partition named `partition` (the run id).
 Qos PartitionQos(const std::string& partition);

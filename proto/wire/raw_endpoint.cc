@@ -143,14 +143,15 @@ bool RawWriter::WaitForAcknowledgments(std::chrono::nanoseconds timeout) {
   return true;
 }
 
-RawReader::RawReader(Participant& participant, const TopicSpec& topic, uint32_t expected_type)
+RawReader::RawReader(Participant& participant, const TopicSpec& topic, uint32_t expected_type,
+                     ReaderKind kind)
     : participant_(participant), topic_spec_(topic), expected_type_(expected_type) {
   try {
     topic_ = CreateTopic(participant, topic);
     subscriber_ = dds_create_subscriber(participant.handle(),
                                         PartitionQos(participant.run_id()).get(), nullptr);
     if (subscriber_ < 0) throw WireError(Failure(topic, "cannot create a subscriber", subscriber_));
-    reader_ = dds_create_reader(subscriber_, topic_, ReaderQos(topic).get(), nullptr);
+    reader_ = dds_create_reader(subscriber_, topic_, ReaderQos(topic, kind).get(), nullptr);
     if (reader_ < 0) throw WireError(Failure(topic, "cannot create a reader", reader_));
     read_condition_ = dds_create_readcondition(reader_, DDS_ANY_STATE);
     if (read_condition_ < 0)

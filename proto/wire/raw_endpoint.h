@@ -104,8 +104,10 @@ struct EnvelopeView {
 
 class RawReader {
  public:
-  // Throws WireError naming the topic if DDS refuses the topic or reader.
-  RawReader(Participant& participant, const TopicSpec& topic, uint32_t expected_type);
+  // Throws WireError naming the topic if DDS refuses the topic or reader. `kind`: see
+  // ReaderKind (topics.h); an observer never slows the topic's writers.
+  RawReader(Participant& participant, const TopicSpec& topic, uint32_t expected_type,
+            ReaderKind kind = ReaderKind::kMember);
   ~RawReader();
   RawReader(const RawReader&) = delete;
   RawReader& operator=(const RawReader&) = delete;

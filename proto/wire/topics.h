@@ -27,6 +27,22 @@ struct TopicSpec {
   std::chrono::milliseconds max_blocking = std::chrono::seconds(10);
 };
 
+// Who a reader is. Writers count either kind among their matched readers (WaitForMatched), so
+// an observer should not read a topic whose writer waits for a role's reader before its first
+// publish: it could stand in for that role's missing reader.
+enum class ReaderKind {
+  // One of the run's roles: the topic's own QoS above. A reliable keep-all reader that falls
+  // behind holds its writers back; that is the flow control the run relies on.
+  kMember,
+  // Watches without ever slowing a writer (the monitor): best-effort, volatile, keep-last
+  // kObserverDepth whatever the topic's kind. What it does not take in time is dropped and
+  // counted (gaps for kData, superseded for kLatestState); it gets no earlier samples.
+  kObserver,
+};
+
+// Samples an observer holds; older ones give way to newer.
+inline constexpr int32_t kObserverDepth = 256;
+
 inline constexpr TopicSpec kWeightsTopic{"weights", TopicKind::kLatestState};
 inline constexpr TopicSpec kCreditTopic{"credit", TopicKind::kData};
 inline constexpr TopicSpec kTransitionsTopic{"transitions", TopicKind::kData};

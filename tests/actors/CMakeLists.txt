@@ -30,3 +30,7 @@ target_link_libraries(actor_service_test PRIVATE unthrottle_actors GTest::gtest_
 gtest_discover_tests(actor_service_test)
 
 include(${CMAKE_CURRENT_SOURCE_DIR}/toy_tests.cmake)
+include(${CMAKE_CURRENT_SOURCE_DIR}/outside_envs_tests.cmake)
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/drive/CMakeLists.txt)
+  add_subdirectory(drive)
+endif()

@@ -314,22 +314,44 @@ TEST(ActorServiceTest, ContextStopEndsRunWhileWaitingForWeights) {
   EXPECT_TRUE(done);
 }
 
-TEST(ActorServiceTest, RejectsWeightsOfOtherSpaces) {
+TEST(ActorServiceTest, CountsAndSkipsWeightsOfOtherSpacesAndGoesOnWithTheRightOnes) {
   const config::RunConfig config = LockstepConfig();
-  wire::Participant participant(Options(config.run_id(), "actor/0"));
-  wire::Participant fake(Options(config.run_id(), "fake"));
+  wire::Participant actor_participant(Options(config.run_id(), "actor/0"));
+  wire::Participant fake_participant(Options(config.run_id(), "fake"));
+  wire::Participant intruder(Options(config.run_id(), "intruder"));
   std::atomic<bool> stop{false};
-  const RoleContext context{config, participant, std::filesystem::temp_directory_path(), stop};
-  ActorService actor(context, 0);
-  wire::Publisher<msg::PolicyWeights> weights(fake, wire::kWeightsTopic);
-  weights.Publish(HeadBiasWeights(/*obs_dim=*/5, /*act_dim=*/1, 0.0f, 0.0f));
-  try {
-    actor.Run();
-    ADD_FAILURE() << "Run accepted weights for 5 observations";
-  } catch (const std::invalid_argument& error) {
-    EXPECT_NE(std::string(error.what()).find("obs_dim/act_dim 5/1"), std::string::npos)
-        << error.what();
-  }
+  const RoleContext context{config, actor_participant, std::filesystem::temp_directory_path(),
+                            stop};
+  ActorService actor(context, /*actor_id=*/0);
+  wire::Subscriber<msg::Stats> stats(fake_participant, wire::kStatsTopic);
+  wire::Publisher<msg::PolicyWeights> bad(intruder, wire::kWeightsTopic);
+  ASSERT_TRUE(wire::WaitForMatched(bad, 1, seconds(10)));
+  Record record;
+  std::atomic<bool> done{false};
+  std::thread thread([&] {
+    try {
+      actor.Run();
+      record.finished = !stop;
+    } catch (...) {
+      record.actor_error = std::current_exception();
+    }
+    done = true;
+  });
+  // Weights for 5 observations, taken before any good ones are there (the actor keeps only
+  // the newest of what is queued).
+  bad.Publish(HeadBiasWeights(/*obs_dim=*/5, /*act_dim=*/1, 0.0f, 0.0f));
+  std::this_thread::sleep_for(milliseconds(500));
+  MiniReplayLearner fake(fake_participant, config);
+  fake.Serve(record, done, seconds(30));
+  stop = true;
+  thread.join();
+  if (record.actor_error) std::rethrow_exception(record.actor_error);
+  EXPECT_TRUE(record.finished);
+  EXPECT_EQ(record.inserted, 40u);
+  double rejected = -1;
+  while (auto received = stats.Poll())
+    if (received->sender == "actor/0") rejected = received->message.values().at("weights_rejected");
+  EXPECT_EQ(rejected, 1);
 }
 
 TEST(ActorServiceTest, RestartedActorContinuesFromWhatTheReplayHolds) {

@@ -6,7 +6,6 @@
 #include <signal.h>
 
 #include <chrono>
-#include <fstream>
 #include <thread>
 
 #include "deploy/launcher.h"
@@ -15,21 +14,7 @@
 namespace unthrottle::deploy {
 namespace {
 
-// The pid of the actor process started for `run_dir`, or -1.
-pid_t FindActor(const std::filesystem::path& run_dir) {
-  for (const auto& entry : std::filesystem::directory_iterator("/proc")) {
-    const std::string name = entry.path().filename().string();
-    if (name.find_first_not_of("0123456789") != std::string::npos) continue;
-    std::ifstream in(entry.path() / "cmdline");
-    std::string cmdline((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-    if (cmdline.find("unthrottle-actor") != std::string::npos &&
-        cmdline.find(run_dir.string()) != std::string::npos)
-      return static_cast<pid_t>(std::stol(name));
-  }
-  return -1;
-}
-
-TEST(ActorRestart, KilledActorIsRestartedAndTheRunCompletesWithoutDuplicates) {
+TEST(ActorRestart, KilledActorIsRestartedAndTheRunCompletesStoringEveryStepOnce) {
   testing::TempDir dir("actor-restart");
   const auto run_dir = dir.path() / "run";
   const int64_t steps = 4000;
@@ -45,7 +30,8 @@ TEST(ActorRestart, KilledActorIsRestartedAndTheRunCompletesWithoutDuplicates) {
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
   pid_t victim = -1;
   while (std::chrono::steady_clock::now() < deadline) {
-    if (progress_steps > 800 && (victim = FindActor(run_dir)) > 0) break;
+    if (progress_steps > 800 && (victim = testing::FindRole(run_dir, "unthrottle-actor")) > 0)
+      break;
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
   ASSERT_GT(victim, 0) << "no actor process found for " << run_dir;
@@ -57,7 +43,10 @@ TEST(ActorRestart, KilledActorIsRestartedAndTheRunCompletesWithoutDuplicates) {
   const auto& replay = outcome.final_stats.at("replay").values();
   EXPECT_EQ(replay.at("inserted_total"), steps);
   EXPECT_EQ(replay.at("rejected_batches"), 0);
-  EXPECT_EQ(replay.at("duplicate_batches"), 0);
+  // The killed actor's last batch may still reach the replay after its successor started
+  // from an older credit; the successor's copy of it is then refused as a repeat
+  // (TransitionBatch.sent_before) and counted, never stored.
+  EXPECT_LE(replay.at("duplicate_batches"), 1);
   const auto& learner = outcome.final_stats.at("learner").values();
   EXPECT_EQ(learner.at("updates"), steps - 300);
   EXPECT_EQ(learner.at("rejected_batches"), 0);

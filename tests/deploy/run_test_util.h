@@ -1,6 +1,8 @@
 #pragma once
 // Small toy runs for the launcher's tests: real roles, real DDS, small budgets.
 
+#include <sys/types.h>
+
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -24,6 +26,23 @@ inline config::RunConfig SmallToyRun(uint64_t seed, int64_t steps, const std::st
   config.mutable_sac()->add_hidden(32);
   config.mutable_sac()->set_batch_size(64);
   return config;
+}
+
+// The pid of the running role process of the run in `run_dir` whose executable is
+// `executable` ("unthrottle-learner"), or -1.
+inline pid_t FindRole(const std::filesystem::path& run_dir, const std::string& executable) {
+  for (const auto& entry : std::filesystem::directory_iterator("/proc")) {
+    const std::string name = entry.path().filename().string();
+    if (name.find_first_not_of("0123456789") != std::string::npos) continue;
+    std::ifstream in(entry.path() / "cmdline");
+    std::string cmdline((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    // argv[0] is the executable's path; arguments are NUL-separated.
+    const std::string program = cmdline.substr(0, cmdline.find('\0'));
+    if (std::filesystem::path(program).filename() == executable &&
+        cmdline.find(run_dir.string()) != std::string::npos)
+      return static_cast<pid_t>(std::stol(name));
+  }
+  return -1;
 }
 
 inline std::string ReadFile(const std::filesystem::path& path) {

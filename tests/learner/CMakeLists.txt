@@ -22,3 +22,5 @@ endif()
 add_executable(unthrottle_learner_service_tests learner_service_test.cc)
 target_link_libraries(unthrottle_learner_service_tests PRIVATE unthrottle_learner GTest::gtest_main)
 gtest_discover_tests(unthrottle_learner_service_tests DISCOVERY_TIMEOUT 60)
+
+include(${CMAKE_CURRENT_SOURCE_DIR}/eigen_tests.cmake)

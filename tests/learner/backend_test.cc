@@ -256,17 +256,17 @@ TEST_P(BackendTest, ExportsTheActorUnderTheDocumentedNames) {
   }
 }
 
-INSTANTIATE_TEST_SUITE_P(Backends, BackendTest, ::testing::Values("torch"),
+INSTANTIATE_TEST_SUITE_P(Backends, BackendTest, ::testing::Values("torch", "eigen"),
                          [](const auto& info) { return info.param; });
 
-TEST(BackendFactory, NamesTheUnavailableEigenBackend) {
+TEST(BackendFactory, NamesAnUnknownBackend) {
   config::SacConfig sac;
-  sac.set_backend("eigen");
+  sac.set_backend("jax");
   try {
     MakeLearnerBackend(kObs, kAct, sac, 1);
-    FAIL() << "made an eigen backend";
+    FAIL() << "made a jax backend";
   } catch (const std::invalid_argument& error) {
-    EXPECT_NE(std::string(error.what()).find("eigen"), std::string::npos);
+    EXPECT_NE(std::string(error.what()).find("jax"), std::string::npos);
   }
 }
 

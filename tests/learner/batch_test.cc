@@ -80,6 +80,25 @@ TEST(CheckBatch, NamesTheFirstNonFiniteValueWithItsRowAndColumn) {
   EXPECT_NO_THROW(CheckBatch(ViewSampleBatch(MakeBatch(4, 3, 2), 3, 2, 4), 3, 2));
 }
 
+TEST(CheckBatch, RejectsTerminatedAndBlameFlagsOtherThanZeroOrOne) {
+  msg::SampleBatch batch = MakeBatch(4, 3, 2);
+  batch.set_terminated(1, 0.5f);
+  try {
+    CheckBatch(ViewSampleBatch(batch, 3, 2, 4), 3, 2);
+    FAIL();
+  } catch (const BatchError& error) {
+    EXPECT_STREQ(error.what(), "batch.terminated[1] is 0.500000, expected 0 or 1");
+  }
+  batch = MakeBatch(4, 3, 2);
+  batch.set_blame(2 * 2 + 1, -1.0f);
+  try {
+    CheckBatch(ViewSampleBatch(batch, 3, 2, 4), 3, 2);
+    FAIL();
+  } catch (const BatchError& error) {
+    EXPECT_STREQ(error.what(), "batch.blame[2, 1] is -1.000000, expected 0 or 1");
+  }
+}
+
 TEST(CheckBatch, RejectsAMissingArray) {
   const msg::SampleBatch batch = MakeBatch(4, 3, 2);
   BatchView view = ViewSampleBatch(batch, 3, 2, 4);

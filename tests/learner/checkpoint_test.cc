@@ -147,7 +147,7 @@ TEST_P(CheckpointTest, RejectsMismatchedShapesAndChangesNothing) {
   EXPECT_TRUE(SameCheckpoint(before, learner->SaveCheckpoint(), &difference)) << difference;
 }
 
-INSTANTIATE_TEST_SUITE_P(Backends, CheckpointTest, ::testing::Values("torch"),
+INSTANTIATE_TEST_SUITE_P(Backends, CheckpointTest, ::testing::Values("torch", "eigen"),
                          [](const auto& info) { return info.param; });
 
 TEST(CheckpointFile, NamesAMissingFile) {

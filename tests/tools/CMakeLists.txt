@@ -15,3 +15,6 @@ target_link_libraries(study_command_test PRIVATE GTest::gtest_main)
 add_dependencies(study_command_test unthrottle unthrottle-actor unthrottle-replay
                  unthrottle-learner unthrottle-evaluator)
 gtest_discover_tests(study_command_test PROPERTIES TIMEOUT 600)
+
+# The monitor (tools/monitor) against real runs.
+include(${CMAKE_CURRENT_SOURCE_DIR}/monitor_tests.cmake)

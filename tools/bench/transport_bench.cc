@@ -48,6 +48,8 @@ struct Settings {
   double warmup = 0.5;
   int rounds = 2;
   std::string profile = "loopback";
+  // Unicast peers for the profiles without their own (multihost, secure): this host's address.
+  std::vector<std::string> peers;
   std::vector<std::string> cases;
 };
 
@@ -162,11 +164,12 @@ msg::PolicyWeights Weights() {
 }
 
 wire::ParticipantOptions Options(const std::string& run_id, const std::string& sender,
-                                 const std::string& profile) {
+                                 const Settings& settings) {
   wire::ParticipantOptions options;
   options.run_id = run_id;
   options.sender = sender;
-  options.profile = profile;
+  options.profile = settings.profile;
+  options.peers = settings.peers;
   return options;
 }
 
@@ -184,8 +187,9 @@ std::string SelfPath() {
 // The receiving side. Reports "received TOTAL measured N seconds T size S gaps G rejected R":
 // N messages arrived in the T seconds after the first one past the warm-up.
 template <class Msg>
-int Receive(const std::string& run_id, const std::string& profile, double warmup) {
-  wire::Participant participant(Options(run_id, "bench-receiver", profile));
+int Receive(const std::string& run_id, const Settings& settings) {
+  const double warmup = settings.warmup;
+  wire::Participant participant(Options(run_id, "bench-receiver", settings));
   wire::Subscriber<Msg> data(participant, kDataTopic);
   wire::Subscriber<msg::Control> done(participant, kDoneTopic);
   wire::WaitSet waitset(participant);
@@ -248,12 +252,18 @@ Measurement MeasureOurs(const std::string& name, const Msg& message, bool batche
   ChildProcess::Outcome received;
   double retransmitted_mb = 0, throttled_share = 0;
   {
-    wire::Participant participant(Options(run_id, "bench-sender", settings.profile));
+    wire::Participant participant(Options(run_id, "bench-sender", settings));
     wire::Publisher<Msg> publisher(participant, kDataTopic);
     wire::Publisher<msg::Control> done(participant, kDoneTopic);
-    ChildProcess receiver({SelfPath(), "--receive", name, "--run", run_id, "--profile",
-                           settings.profile, "--warmup", std::to_string(settings.warmup)},
-                          {});
+    std::vector<std::string> receiver_args{
+        SelfPath(),       "--receive", name,
+        "--run",          run_id,      "--profile",
+        settings.profile, "--warmup",  std::to_string(settings.warmup)};
+    for (const std::string& peer : settings.peers) {
+      receiver_args.push_back("--peer");
+      receiver_args.push_back(peer);
+    }
+    ChildProcess receiver(receiver_args, {});
     if (!wire::WaitForMatched(publisher, 1, kMatchTimeout) ||
         !wire::WaitForMatched(done, 1, kMatchTimeout))
       throw std::runtime_error(name + ": the receiver process did not match");
@@ -303,7 +313,7 @@ int DdsperfSeconds(const Settings& settings) {
 Measurement MeasureDdsperf(const std::string& name, size_t size, const Settings& settings,
                            int round) {
   const std::string config = wire::DomainConfig(
-      Options(RunId("ddsperf-" + name + "-" + std::to_string(round)), "ddsperf", settings.profile));
+      Options(RunId("ddsperf-" + name + "-" + std::to_string(round)), "ddsperf", settings));
   const std::vector<std::string> env{"CYCLONEDDS_URI=" + config};
   const int duration = DdsperfSeconds(settings);
   ChildProcess sub({"ddsperf", "-D", std::to_string(duration + 1), "-k", "all", "sub"}, env);
@@ -400,6 +410,8 @@ int Main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--profile", settings.profile, "DDS profile (deploy/dds/<profile>.xml)")
       ->capture_default_str();
+  app.add_option("--peer", settings.peers,
+                 "unicast peer, repeatable (multihost/secure: an address of this host)");
   app.add_option("--case", settings.cases,
                  "toy, toy-batched, drive, sample, weights (default: all)");
   app.add_option("--receive", receive, "internal: be the receiver of this case");
@@ -408,11 +420,9 @@ int Main(int argc, char** argv) {
 
   if (!receive.empty()) {
     if (receive == "toy" || receive == "drive")
-      return Receive<msg::TransitionBatch>(run_id, settings.profile, settings.warmup);
-    if (receive == "sample")
-      return Receive<msg::SampleBatch>(run_id, settings.profile, settings.warmup);
-    if (receive == "weights")
-      return Receive<msg::PolicyWeights>(run_id, settings.profile, settings.warmup);
+      return Receive<msg::TransitionBatch>(run_id, settings);
+    if (receive == "sample") return Receive<msg::SampleBatch>(run_id, settings);
+    if (receive == "weights") return Receive<msg::PolicyWeights>(run_id, settings);
     std::fprintf(stderr, "unknown case %s\n", receive.c_str());
     return 2;
   }

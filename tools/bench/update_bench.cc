@@ -1,16 +1,25 @@
-// unthrottle-bench-update: gradient updates per second of a learner backend, for the toy and
-// the driving network sizes and each arm, on random batches (pre-generated, so only the
+// unthrottle-bench-update: gradient updates per second of the learner backends, for the toy
+// and the driving network sizes and each arm, on random batches (pre-generated, so only the
 // updates are timed). Prints the BLAS the process really uses beside the figures.
 //
-//   unthrottle-bench-update [--backend torch] [--seconds 5] [--threads 1]
+//   unthrottle-bench-update [--backend torch|eigen|both] [--seconds 5] [--threads 1,2]
 //
 // updates/cpu-s divides by the timing thread's CPU time: with one thread it is the figure to
-// compare on a shared machine, where wall-clock rates also measure the neighbours.
+// compare on a shared machine, where wall-clock rates also measure the neighbours. With
+// "both" (the default) each case runs on LibTorch and then on Eigen, back to back so that the
+// two see the same neighbours, and the table gives eigen/torch, the ratio of updates/cpu-s
+// (of wall-clock updates/s for rows with more than one thread).
+//
+// The floor: the multiply-accumulates of one update's dense layers (UpdateMacs) at the rate
+// this machine's Eigen GEMM reaches at the same layer shapes on one thread, i.e. the
+// updates/s an implementation that did nothing but those products would reach. eigen/floor
+// is the Eigen backend's updates/cpu-s against it.
 
 #include <fmt/format.h>
 #include <time.h>
 
 #include <CLI/CLI.hpp>
+#include <Eigen/Core>
 #include <chrono>
 #include <cstdio>
 #include <string>
@@ -59,6 +68,68 @@ Batch RandomBatch(Rng& rng, const Size& size) {
   fill(batch.terminated, b, [&] { return rng.Uniform() < 0.01 ? 1.0 : 0.0; });
   fill(batch.blame, b * size.act_dim, [] { return 1.0; });
   return batch;
+}
+
+// (in, out) of each dense layer: obs -> hidden... -> the heads (mu and log_std, 2A outputs) for
+// the actor; obs + A -> hidden... -> 1 for one critic.
+std::vector<std::pair<int, int>> Layers(const Size& size, bool actor) {
+  std::vector<std::pair<int, int>> layers;
+  int in = actor ? size.obs_dim : size.obs_dim + size.act_dim;
+  for (int out : size.hidden) {
+    layers.emplace_back(in, out);
+    in = out;
+  }
+  layers.emplace_back(in, actor ? 2 * size.act_dim : 1);
+  return layers;
+}
+
+double Macs(const std::vector<std::pair<int, int>>& layers, size_t from = 0) {
+  double macs = 0;
+  for (size_t i = from; i < layers.size(); ++i) macs += double(layers[i].first) * layers[i].second;
+  return macs;
+}
+
+// Multiply-accumulates of one update (ALGORITHM.md section 1, steps 2-7), per sample times the
+// batch: a forward pass costs Macs, the weight gradient as much again, the gradient to a
+// layer's input as much for every layer but the first (and for the critics' first layer only
+// its action columns, when the actor needs dQ/da). Both critics are counted in every
+// backward pass, as a batched dense implementation must.
+double UpdateMacs(const Size& size, const Arm& arm) {
+  const auto actor = Layers(size, /*actor=*/true);
+  const auto critic = Layers(size, /*actor=*/false);
+  const double f = Macs(actor), c = Macs(critic), c_inner = Macs(critic, 1);
+  const double c_to_action = c_inner + double(size.act_dim) * size.hidden.front();
+  const double target = f + 2 * c;                         // pi(s'), both target critics
+  const double critic_loss = 2 * c + 2 * c + 2 * c_inner;  // forward, weights, inner inputs
+  const double actor_loss = f + 2 * c + 2 * c_to_action + f + Macs(actor, 1);
+  const double bypass = arm.bypass_off ? 0 : 2 * c + 2 * c_to_action;  // Q at a_mu, dQ/da
+  return size.batch * (target + critic_loss + actor_loss + bypass);
+}
+
+// Multiply-accumulates per second of Eigen's float GEMM on one thread at the update's layer
+// shapes: (out x in) weights times (in x batch) activations, as the Eigen backend multiplies.
+double GemmMacsPerSecond(const Size& size, double seconds) {
+  std::vector<std::pair<int, int>> layers = Layers(size, true);
+  for (const auto& layer : Layers(size, false)) layers.push_back(layer);
+  std::vector<Eigen::MatrixXf> weights, inputs, outputs;
+  for (const auto& [in, out] : layers) {
+    weights.push_back(Eigen::MatrixXf::Random(out, in));
+    inputs.push_back(Eigen::MatrixXf::Random(in, size.batch));
+    outputs.push_back(Eigen::MatrixXf::Zero(out, size.batch));
+  }
+  const double macs_per_round = size.batch * Macs(layers);
+  using Clock = std::chrono::steady_clock;
+  const auto start = Clock::now();
+  int rounds = 0;
+  double elapsed = 0;
+  while (elapsed < seconds) {
+    for (size_t i = 0; i < layers.size(); ++i) outputs[i].noalias() = weights[i] * inputs[i];
+    ++rounds;
+    elapsed = std::chrono::duration<double>(Clock::now() - start).count();
+  }
+  volatile float sink = outputs.back()(0, 0);
+  (void)sink;
+  return rounds * macs_per_round / elapsed;
 }
 
 struct Result {
@@ -114,29 +185,53 @@ Result Measure(const std::string& backend, int threads, const Size& size, const 
 int main(int argc, char** argv) {
   using namespace unthrottle::learner;
   CLI::App app{"Learner updates per second, per network size and arm"};
-  std::string backend = "torch";
+  std::string backend = "both";
   double seconds = 5;
-  int threads = 1;
-  app.add_option("--backend", backend, "learner backend (sac.backend)");
+  std::vector<int> thread_counts = {1, 2};
+  app.add_option("--backend", backend, "learner backend (sac.backend), or both side by side")
+      ->check(CLI::IsMember({"torch", "eigen", "both"}));
   app.add_option("--seconds", seconds, "timed seconds per case (after 200 warm-up updates)");
-  app.add_option("--threads", threads, "sac.num_threads");
+  app.add_option("--threads", thread_counts, "sac.num_threads values, each a row")->delimiter(',');
   CLI11_PARSE(app, argc, argv);
+  const bool both = backend == "both";
+  const std::vector<std::string> backends =
+      both ? std::vector<std::string>{"torch", "eigen"} : std::vector<std::string>{backend};
 
   const std::vector<Size> sizes = {{"toy", 2, 1, {64, 64}, 256},
                                    {"driving", 259, 2, {256, 256}, 256}};
   const std::vector<Arm> arms = {
       {"baseline", true, 0.9, 0.001}, {"gated", false, 0.9, 0.001}, {"ungated", false, 0.0, 0.0}};
   std::vector<std::string> rows;
+  std::vector<std::string> floors;
   try {
     for (const Size& size : sizes) {
+      const double gemm = GemmMacsPerSecond(size, seconds);
       for (const Arm& arm : arms) {
-        const Result result = Measure(backend, threads, size, arm, seconds);
-        rows.push_back(fmt::format(
-            "{:<8} {:>4} {:>4} {:>10} {:>5} {:<9} {:>10.1f} {:>13.1f} {:>10.3f} {:>9.3f}",
-            size.name, size.obs_dim, size.act_dim, fmt::format("{}", fmt::join(size.hidden, "x")),
-            size.batch, arm.name, result.updates_per_s, result.updates_per_cpu_s,
-            result.ms_per_update, result.mask_frac));
-        std::fprintf(stderr, "%s\n", rows.back().c_str());
+        const double macs = UpdateMacs(size, arm);
+        const double floor = gemm / macs;
+        floors.push_back(fmt::format("{:<8} {:<9} {:>12.3f} {:>12.2f} {:>12.1f}", size.name,
+                                     arm.name, macs / 1e6, gemm / 1e9, floor));
+        for (int threads : thread_counts) {
+          std::vector<Result> results;
+          for (const std::string& name : backends)
+            results.push_back(Measure(name, threads, size, arm, seconds));
+          std::string row = fmt::format(
+              "{:<8} {:>4} {:>4} {:>10} {:>5} {:<9} {:>7}", size.name, size.obs_dim, size.act_dim,
+              fmt::format("{}", fmt::join(size.hidden, "x")), size.batch, arm.name, threads);
+          for (const Result& result : results)
+            row += fmt::format(" {:>10.1f} {:>13.1f} {:>10.3f} {:>9.3f}", result.updates_per_s,
+                               result.updates_per_cpu_s, result.ms_per_update, result.mask_frac);
+          // The timing thread's CPU time leaves out LibTorch's other threads: with more than
+          // one, compare wall-clock rates.
+          const auto rate = [threads](const Result& result) {
+            return threads > 1 ? result.updates_per_s : result.updates_per_cpu_s;
+          };
+          if (both) row += fmt::format(" {:>11.2f}", rate(results[1]) / rate(results[0]));
+          if (backends.back() == "eigen")
+            row += fmt::format(" {:>11.2f}", results.back().updates_per_cpu_s / floor);
+          rows.push_back(row);
+          std::fprintf(stderr, "%s\n", rows.back().c_str());
+        }
       }
     }
   } catch (const std::exception& error) {
@@ -144,10 +239,29 @@ int main(int argc, char** argv) {
     return 1;
   }
   // After the backends ran, so that every library they load is mapped.
-  std::printf("backend: %s, threads: %d, %.1f s per case\n%s\n\n", backend.c_str(), threads,
-              seconds, FormatBlasInfo(DescribeBlas()).c_str());
-  std::printf("%-8s %4s %4s %10s %5s %-9s %10s %13s %10s %9s\n", "size", "obs", "act", "hidden",
-              "batch", "arm", "updates/s", "updates/cpu-s", "ms/update", "mask_frac");
+  std::printf(
+      "backend: %s, %.1f s per case (the eigen backend runs on one thread whatever "
+      "sac.num_threads says)\n%s\n\n",
+      backend.c_str(), seconds, FormatBlasInfo(DescribeBlas()).c_str());
+  std::printf(
+      "floor: one update's dense-layer multiply-accumulates at this machine's Eigen GEMM "
+      "rate, one thread\n%-8s %-9s %12s %12s %12s\n",
+      "size", "arm", "MMAC/update", "GEMM GMAC/s", "updates/s");
+  for (const auto& line : floors) std::printf("%s\n", line.c_str());
+  std::printf("\n");
+  std::string header = fmt::format("{:<8} {:>4} {:>4} {:>10} {:>5} {:<9} {:>7}", "size", "obs",
+                                   "act", "hidden", "batch", "arm", "threads");
+  std::string groups(header.size(), ' ');
+  for (const std::string& name : backends) {
+    const std::string columns = fmt::format(" {:>10} {:>13} {:>10} {:>9}", "updates/s",
+                                            "updates/cpu-s", "ms/update", "mask_frac");
+    groups += fmt::format(" {:-^{}}", " " + name + " ", columns.size() - 1);
+    header += columns;
+  }
+  if (both) header += fmt::format(" {:>11}", "eigen/torch");
+  if (backends.back() == "eigen") header += fmt::format(" {:>11}", "eigen/floor");
+  if (both) std::printf("%s\n", groups.c_str());
+  std::printf("%s\n", header.c_str());
   for (const auto& row : rows) std::printf("%s\n", row.c_str());
   return 0;
 }

@@ -10,12 +10,12 @@
 namespace unthrottle::tools {
 namespace {
 
-const std::vector<std::string> kBenchmarks = {"transport", "update", "e2e"};
+const std::vector<std::string> kBenchmarks = {"transport", "update", "e2e", "pendulum"};
 
 }  // namespace
 
 void AddBenchOptions(CLI::App& command, BenchOptions& options) {
-  command.add_option("name", options.name, "transport | update | e2e")
+  command.add_option("name", options.name, "transport | update | e2e | pendulum")
       ->required()
       ->check(CLI::IsMember(kBenchmarks));
   command.add_option("args", options.args, "arguments passed to the benchmark (after --)");

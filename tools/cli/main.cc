@@ -1,9 +1,9 @@
 // `unthrottle`: the one front-end command. Each subcommand is a thin layer over a library.
 
-#include <CLI/CLI.hpp>
 #include <signal.h>
 #include <unistd.h>
 
+#include <CLI/CLI.hpp>
 #include <atomic>
 #include <filesystem>
 #include <iomanip>
@@ -40,11 +40,19 @@ unthrottle::config::RunConfig LoadConfigWithOverrides(const std::string& path,
 }
 
 int RunCommand(const std::string& config_path, const std::vector<std::string>& overrides,
-               const std::string& run_dir) {
+               const std::string& run_dir, const std::string& resume_dir) {
   using namespace unthrottle;
   deploy::LaunchOptions options;
-  options.config = LoadConfigWithOverrides(config_path, overrides);
-  options.run_dir = run_dir;
+  if (!resume_dir.empty()) {
+    if (!config_path.empty() || !overrides.empty() || !run_dir.empty())
+      throw ConfigError("--resume continues the run with its own config (" + resume_dir +
+                        "/config.txtpb): --config, --set and --run-dir do not go with it");
+    options.resume = true;
+    options.run_dir = resume_dir;
+  } else {
+    options.config = LoadConfigWithOverrides(config_path, overrides);
+    options.run_dir = run_dir;
+  }
   options.interrupt = &g_interrupt;
   const bool tty = isatty(STDOUT_FILENO);
   options.on_progress = [tty](const deploy::RunProgress& progress) {
@@ -54,7 +62,8 @@ int RunCommand(const std::string& config_path, const std::vector<std::string>& o
     if (progress.last_eval) {
       const auto& metrics = progress.last_eval->metrics();
       line << "  eval@" << progress.last_eval->env_step();
-      if (metrics.count("return")) line << " return " << std::setprecision(1) << metrics.at("return");
+      if (metrics.count("return"))
+        line << " return " << std::setprecision(1) << metrics.at("return");
     }
     if (tty)
       std::cout << "\r" << line.str() << "\033[K" << std::flush;
@@ -63,9 +72,20 @@ int RunCommand(const std::string& config_path, const std::vector<std::string>& o
   };
   const deploy::RunOutcome outcome = deploy::LaunchRun(options);
   if (tty) std::cout << "\n";
-  std::cout << (outcome.completed ? "run complete" : "run interrupted") << " in " << std::fixed
-            << std::setprecision(1) << outcome.wall_s << " s: " << outcome.run_dir.string()
-            << "\n";
+  if (!outcome.faults.empty()) {
+    std::cout << outcome.faults.size() << " fault" << (outcome.faults.size() == 1 ? "" : "s")
+              << " (also in " << (outcome.run_dir / "faults.txt").string() << "):\n";
+    for (const deploy::FaultEvent& fault : outcome.faults)
+      std::cout << "  " << deploy::FormatFault(fault) << "\n";
+  }
+  const char* how = outcome.completed   ? "run complete"
+                    : outcome.suspended ? "run suspended"
+                                        : "run interrupted";
+  std::cout << how << " in " << std::fixed << std::setprecision(1) << outcome.wall_s
+            << " s: " << outcome.run_dir.string() << "\n";
+  if (outcome.suspended)
+    std::cout << "cut after update " << outcome.cut_update
+              << "; continue it with: unthrottle run --resume " << outcome.run_dir.string() << "\n";
   return outcome.completed ? 0 : 130;
 }
 
@@ -77,10 +97,15 @@ int main(int argc, char** argv) {
 
   std::string config_path, run_dir;
   std::vector<std::string> overrides;
-  auto* run = app.add_subcommand("run", "run one training run (replay, learner, actors, evaluator)");
+  auto* run =
+      app.add_subcommand("run", "run one training run (replay, learner, actors, evaluator)");
   run->add_option("--config", config_path, "run configuration (protobuf text format)");
   run->add_option("--set", overrides, "override a field: --set sac.bypass_off=false (repeatable)");
   run->add_option("--run-dir", run_dir, "run folder (default: <output_dir>/<run id>)");
+  std::string resume_dir;
+  run->add_option("--resume", resume_dir,
+                  "continue the suspended or killed run in this folder from its saved state")
+      ->check(CLI::ExistingDirectory);
 
   unthrottle::tools::StudyOptions study_options;
   auto* study = app.add_subcommand("study", "run a published study and write its report");
@@ -89,7 +114,8 @@ int main(int argc, char** argv) {
   auto* calibrate = app.add_subcommand("calibrate", "print the toy's reference calibration table");
 
   std::string report_dir;
-  auto* report = app.add_subcommand("report", "regenerate a study's report and figures from its CSV");
+  auto* report =
+      app.add_subcommand("report", "regenerate a study's report and figures from its CSV");
   report->add_option("dir", report_dir, "study folder")->required()->check(CLI::ExistingDirectory);
 
   unthrottle::tools::MonitorOptions monitor_options;
@@ -103,7 +129,7 @@ int main(int argc, char** argv) {
   CLI11_PARSE(app, argc, argv);
   InstallInterruptHandler();
   try {
-    if (*run) return RunCommand(config_path, overrides, run_dir);
+    if (*run) return RunCommand(config_path, overrides, run_dir, resume_dir);
     if (*study) return unthrottle::tools::RunStudyCommand(study_options, g_interrupt);
     if (*calibrate) return unthrottle::study::RunCalibrate(std::cout);
     if (*report) return unthrottle::study::RunReport(report_dir, std::cout);

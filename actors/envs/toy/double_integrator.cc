@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <stdexcept>
 #include <string>
 
@@ -73,6 +74,42 @@ StepResult DoubleIntegrator::Step(const float* action, float* next_obs) {
   next_obs[0] = static_cast<float>(x_);
   next_obs[1] = static_cast<float>(v_);
   return result;
+}
+
+std::optional<std::string> DoubleIntegrator::SaveState() const {
+  std::string state(kStateBytes, '\0');
+  const uint8_t done = done_ ? 1 : 0;
+  const int32_t steps = steps_;
+  std::memcpy(&state[0], &x_, sizeof(x_));
+  std::memcpy(&state[8], &v_, sizeof(v_));
+  std::memcpy(&state[16], &steps, sizeof(steps));
+  std::memcpy(&state[20], &done, sizeof(done));
+  return state;
+}
+
+void DoubleIntegrator::RestoreState(const std::string& state) {
+  if (state.size() != kStateBytes) {
+    throw std::invalid_argument("double_integrator: a saved state has " +
+                                std::to_string(kStateBytes) + " bytes, this one " +
+                                std::to_string(state.size()));
+  }
+  double x = 0, v = 0;
+  int32_t steps = 0;
+  uint8_t done = 0;
+  std::memcpy(&x, &state[0], sizeof(x));
+  std::memcpy(&v, &state[8], sizeof(v));
+  std::memcpy(&steps, &state[16], sizeof(steps));
+  std::memcpy(&done, &state[20], sizeof(done));
+  if (!std::isfinite(x) || !std::isfinite(v) || steps < 0 || steps > spec_.max_episode_steps ||
+      done > 1) {
+    throw std::invalid_argument("double_integrator: saved state out of range (x " +
+                                std::to_string(x) + ", v " + std::to_string(v) + ", step " +
+                                std::to_string(steps) + ")");
+  }
+  x_ = x;
+  v_ = v;
+  steps_ = steps;
+  done_ = done == 1;
 }
 
 }  // namespace unthrottle::actors

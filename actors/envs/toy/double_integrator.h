@@ -4,6 +4,8 @@
 // shows up directly as lost time.
 
 #include <cstdint>
+#include <optional>
+#include <string>
 
 #include "actors/env.h"
 #include "unthrottle/config.pb.h"
@@ -40,10 +42,17 @@ class DoubleIntegrator : public Env {
   int EvaluationEpisodes() const override { return 44; }
   void ResetEvaluation(int index, float* obs) override;
 
+  // x, v (float64), the step count and whether the episode ended: 21 bytes, native byte
+  // order (a state file is read back on the machine that wrote it).
+  std::optional<std::string> SaveState() const override;
+  void RestoreState(const std::string& state) override;
+
   // The shaping potential.
   static double Potential(double x, double v);
 
  private:
+  static constexpr size_t kStateBytes = 21;
+
   void Start(double x, double v, float* obs);
 
   EnvSpec spec_;

@@ -1,0 +1,31 @@
+#pragma once
+// Adam exactly as torch.optim.Adam of LibTorch 1.13 computes it (betas 0.9 / 0.999, eps 1e-8,
+// no weight decay, no amsgrad), in float32 and in the same order of operations:
+//   m = 0.9 m + 0.1 g;  v = 0.999 v + 0.001 g^2
+//   p -= (lr / (1 - 0.9^t)) * m / (sqrt(v) / sqrt(1 - 0.999^t) + eps)
+// with t counted per tensor, over a flat parameter vector whose tensors are `slots`.
+
+#include <Eigen/Core>
+#include <vector>
+
+#include "learner/eigen/layout.h"
+
+namespace unthrottle::learner::eigen {
+
+struct AdamState {
+  Eigen::VectorXf exp_avg;     // m, laid out like the parameters
+  Eigen::VectorXf exp_avg_sq;  // v
+  // Per slot: steps taken, and whether the slot has state at all (LibTorch creates it at a
+  // tensor's first step; checkpoints list only slots that have it).
+  std::vector<int64_t> steps;
+  std::vector<bool> has_state;
+};
+
+// Zero moments and no state for `size` parameters in `slots` tensors.
+AdamState MakeAdamState(Eigen::Index size, size_t slots);
+
+// One step on every slot of `parameters` with gradient `gradient` (same layout).
+void AdamStep(const std::vector<TensorSlot>& slots, double learning_rate, const float* gradient,
+              float* parameters, AdamState& state);
+
+}  // namespace unthrottle::learner::eigen

@@ -1,0 +1,117 @@
+#include "learner/eigen/gemm.h"
+
+#include <Eigen/Dense>
+#include <algorithm>
+
+namespace unthrottle::learner::eigen {
+namespace {
+
+using Eigen::Index;
+
+// Eigen's blocking for one product (the sizes its product expressions would choose), with
+// the packed blocks placed in the workspace instead of on the heap or the stack.
+class WorkspaceBlocking : public Eigen::internal::level3_blocking<float, float> {
+ public:
+  WorkspaceBlocking(Index m, Index n, Index k, GemmWorkspace& workspace) {
+    m_mc = m;
+    m_nc = n;
+    m_kc = k;
+    Eigen::internal::computeProductBlockingSizes<float, float, 1>(m_kc, m_mc, m_nc,
+                                                                  /*num_threads=*/Index{1});
+    // The blocks never exceed the operands: kc <= k, mc <= m, nc <= n.
+    if (m_kc * m_mc > workspace.capacity() || m_kc * m_nc > workspace.capacity())
+      throw std::logic_error("Gemm: product larger than its workspace was reserved for");
+    m_blockA = workspace.packed_lhs();
+    m_blockB = workspace.packed_rhs();
+  }
+};
+
+// Products with at most this many result rows or columns go to the matrix-vector kernels,
+// which suit them better than gebp's 24 x 4 register blocks.
+constexpr Index kSkinny = 4;
+
+// res += a x for a (m x k), x with element l at x[l * x_incr] and res with element i at
+// res[i * res_incr]. The workspace holds a contiguous copy of x or res where a kernel needs one.
+void Gemv(Index m, Index k, GemmOperand a, const float* x, Index x_incr, float* res, Index res_incr,
+          GemmWorkspace& workspace) {
+  using Eigen::internal::const_blas_data_mapper;
+  using Eigen::internal::general_matrix_vector_product;
+  if (k > workspace.capacity() || m > workspace.capacity())
+    throw std::logic_error("Gemm: product larger than its workspace was reserved for");
+  if (a.row_major) {
+    if (x_incr != 1) {
+      float* copy = workspace.packed_rhs();
+      for (Index l = 0; l < k; ++l) copy[l] = x[l * x_incr];
+      x = copy;
+    }
+    using LhsMapper = const_blas_data_mapper<float, Index, Eigen::RowMajor>;
+    using RhsMapper = const_blas_data_mapper<float, Index, Eigen::ColMajor>;
+    general_matrix_vector_product<Index, float, LhsMapper, Eigen::RowMajor, false, float, RhsMapper,
+                                  false>::run(m, k, LhsMapper(a.data, a.stride), RhsMapper(x, 1),
+                                              res, res_incr, 1.0f);
+    return;
+  }
+  float* out = res;
+  if (res_incr != 1) {
+    out = workspace.packed_lhs();
+    for (Index i = 0; i < m; ++i) out[i] = res[i * res_incr];
+  }
+  using LhsMapper = const_blas_data_mapper<float, Index, Eigen::ColMajor>;
+  using RhsMapper = const_blas_data_mapper<float, Index, Eigen::RowMajor>;
+  general_matrix_vector_product<Index, float, LhsMapper, Eigen::ColMajor, false, float, RhsMapper,
+                                false>::run(m, k, LhsMapper(a.data, a.stride), RhsMapper(x, x_incr),
+                                            out, 1, 1.0f);
+  if (res_incr != 1)
+    for (Index i = 0; i < m; ++i) res[i * res_incr] = out[i];
+}
+
+template <int LhsOrder, int RhsOrder>
+void Run(Index m, Index n, Index k, GemmOperand a, GemmOperand b, float* c, Index ldc,
+         GemmWorkspace& workspace) {
+  WorkspaceBlocking blocking(m, n, k, workspace);
+  Eigen::internal::general_matrix_matrix_product<Index, float, LhsOrder, false, float, RhsOrder,
+                                                 false, Eigen::ColMajor, 1>::run(m, n, k, a.data,
+                                                                                 a.stride, b.data,
+                                                                                 b.stride, c, 1,
+                                                                                 ldc, 1.0f,
+                                                                                 blocking);
+}
+
+}  // namespace
+
+void GemmWorkspace::Reserve(Index floats) {
+  if (floats <= capacity()) return;
+  packed_lhs_.resize(floats);
+  packed_rhs_.resize(floats);
+}
+
+void GemmColumnMajor(Index m, Index n, Index k, GemmOperand a, GemmOperand b, float* c, Index ldc,
+                     bool accumulate, GemmWorkspace& workspace) {
+  if (m == 0 || n == 0) return;
+  if (!accumulate)
+    for (Index j = 0; j < n; ++j) std::fill_n(c + j * ldc, m, 0.0f);
+  if (k == 0) return;
+  if (n <= kSkinny) {
+    // Column j of c is a times column j of b.
+    for (Index j = 0; j < n; ++j) {
+      const float* x = b.row_major ? b.data + j : b.data + j * b.stride;
+      Gemv(m, k, a, x, b.row_major ? b.stride : 1, c + j * ldc, 1, workspace);
+    }
+    return;
+  }
+  if (m <= kSkinny) {
+    // Row i of c is b^T times row i of a.
+    for (Index i = 0; i < m; ++i) {
+      const float* x = a.row_major ? a.data + i * a.stride : a.data + i;
+      Gemv(n, k, internal::Transposed(b), x, a.row_major ? 1 : a.stride, c + i, ldc, workspace);
+    }
+    return;
+  }
+  constexpr int kRow = Eigen::RowMajor, kCol = Eigen::ColMajor;
+  if (a.row_major && b.row_major) return Run<kRow, kRow>(m, n, k, a, b, c, ldc, workspace);
+  if (a.row_major) return Run<kRow, kCol>(m, n, k, a, b, c, ldc, workspace);
+  if (b.row_major) return Run<kCol, kRow>(m, n, k, a, b, c, ldc, workspace);
+  Run<kCol, kCol>(m, n, k, a, b, c, ldc, workspace);
+}
+
+}  // namespace unthrottle::learner::eigen

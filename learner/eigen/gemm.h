@@ -1,0 +1,82 @@
+#pragma once
+// Matrix products that never allocate: Eigen's own GEMM kernel (gebp, AVX2 + FMA on this
+// build) driven with packing buffers that a GemmWorkspace owns. Eigen's product expressions
+// allocate those buffers on the heap for every product above 128 KiB of packed operand
+// (e.g. 256 x 256 x 256), which is every layer of the driving network.
+//
+// Products with at most 4 result rows or columns (heads, Q outputs, the action columns) go to
+// Eigen's matrix-vector kernels instead, which suit them better.
+//
+// Operands are any Eigen objects with direct access and unit inner stride, in either storage
+// order: matrices, maps, blocks of them and their transposes. Uses Eigen 3.4's internal
+// general_matrix_matrix_product, general_matrix_vector_product and level3_blocking, which
+// Eigen's product expressions use too.
+
+#include <Eigen/Core>
+#include <stdexcept>
+
+namespace unthrottle::learner::eigen {
+
+// The packing buffers of one thread's products. Reserve once for the largest operand; a
+// product whose packed blocks would not fit throws std::logic_error rather than allocate.
+class GemmWorkspace {
+ public:
+  // Room for products whose operands have at most `floats` elements each.
+  void Reserve(Eigen::Index floats);
+  Eigen::Index capacity() const { return packed_lhs_.size(); }
+  float* packed_lhs() { return packed_lhs_.data(); }
+  float* packed_rhs() { return packed_rhs_.data(); }
+
+ private:
+  Eigen::VectorXf packed_lhs_, packed_rhs_;
+};
+
+// One operand in memory: element (i, j) at data[i * stride + j] when row-major, else at
+// data[i + j * stride].
+struct GemmOperand {
+  const float* data;
+  Eigen::Index stride;
+  bool row_major;
+};
+
+// c (m x n, column-major, column stride ldc) = a (m x k) * b (k x n), plus the old c when
+// `accumulate`.
+void GemmColumnMajor(Eigen::Index m, Eigen::Index n, Eigen::Index k, GemmOperand a, GemmOperand b,
+                     float* c, Eigen::Index ldc, bool accumulate, GemmWorkspace& workspace);
+
+namespace internal {
+
+template <class Operand>
+GemmOperand Describe(const Eigen::DenseBase<Operand>& operand) {
+  if (operand.innerStride() != 1) throw std::logic_error("Gemm: operand without unit inner stride");
+  return {operand.derived().data(), operand.outerStride(), bool(Operand::IsRowMajor)};
+}
+
+inline GemmOperand Transposed(GemmOperand operand) {
+  return {operand.data, operand.stride, !operand.row_major};
+}
+
+}  // namespace internal
+
+// dst = lhs * rhs (accumulate = false) or dst += lhs * rhs (accumulate = true). dst must not
+// overlap either operand. Throws std::logic_error when the shapes do not fit.
+template <class Lhs, class Rhs, class Dst>
+void Gemm(const Eigen::DenseBase<Lhs>& lhs, const Eigen::DenseBase<Rhs>& rhs,
+          const Eigen::DenseBase<Dst>& dst, bool accumulate, GemmWorkspace& workspace) {
+  Dst& out = const_cast<Dst&>(dst.derived());
+  if (lhs.cols() != rhs.rows() || out.rows() != lhs.rows() || out.cols() != rhs.cols())
+    throw std::logic_error("Gemm: shapes do not fit");
+  if (out.innerStride() != 1) throw std::logic_error("Gemm: result without unit inner stride");
+  const GemmOperand a = internal::Describe(lhs);
+  const GemmOperand b = internal::Describe(rhs);
+  if (Dst::IsRowMajor) {
+    // A row-major result is the column-major result of the transposed product b^T a^T.
+    GemmColumnMajor(out.cols(), out.rows(), lhs.cols(), internal::Transposed(b),
+                    internal::Transposed(a), out.data(), out.outerStride(), accumulate, workspace);
+  } else {
+    GemmColumnMajor(out.rows(), out.cols(), lhs.cols(), a, b, out.data(), out.outerStride(),
+                    accumulate, workspace);
+  }
+}
+
+}  // namespace unthrottle::learner::eigen

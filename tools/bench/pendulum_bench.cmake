@@ -1,0 +1,3 @@
+# SAC training wall time on Pendulum-v1; included from tools/bench/CMakeLists.txt.
+add_executable(unthrottle-bench-pendulum ${CMAKE_CURRENT_LIST_DIR}/pendulum_bench.cc)
+target_link_libraries(unthrottle-bench-pendulum PRIVATE unthrottle_deploy CLI11::CLI11)
