@@ -106,8 +106,16 @@ double UpdateMacs(const Size& size, const Arm& arm) {
   return size.batch * (target + critic_loss + actor_loss + bypass);
 }
 
+// All work of a one-thread backend runs on the calling thread.
+double ThreadCpuSeconds() {
+  timespec now{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &now);
+  return static_cast<double>(now.tv_sec) + 1e-9 * static_cast<double>(now.tv_nsec);
+}
+
 // Multiply-accumulates per second of Eigen's float GEMM on one thread at the update's layer
 // shapes: (out x in) weights times (in x batch) activations, as the Eigen backend multiplies.
+// Per CPU-second of the calling thread, like the backends' updates/cpu-s.
 double GemmMacsPerSecond(const Size& size, double seconds) {
   std::vector<std::pair<int, int>> layers = Layers(size, true);
   for (const auto& layer : Layers(size, false)) layers.push_back(layer);
@@ -118,14 +126,13 @@ double GemmMacsPerSecond(const Size& size, double seconds) {
     outputs.push_back(Eigen::MatrixXf::Zero(out, size.batch));
   }
   const double macs_per_round = size.batch * Macs(layers);
-  using Clock = std::chrono::steady_clock;
-  const auto start = Clock::now();
+  const double start = ThreadCpuSeconds();
   int rounds = 0;
   double elapsed = 0;
   while (elapsed < seconds) {
     for (size_t i = 0; i < layers.size(); ++i) outputs[i].noalias() = weights[i] * inputs[i];
     ++rounds;
-    elapsed = std::chrono::duration<double>(Clock::now() - start).count();
+    elapsed = ThreadCpuSeconds() - start;
   }
   volatile float sink = outputs.back()(0, 0);
   (void)sink;
@@ -138,13 +145,6 @@ struct Result {
   double ms_per_update;
   double mask_frac;
 };
-
-// All work of a one-thread backend runs on the calling thread.
-double ThreadCpuSeconds() {
-  timespec now{};
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &now);
-  return static_cast<double>(now.tv_sec) + 1e-9 * static_cast<double>(now.tv_nsec);
-}
 
 Result Measure(const std::string& backend, int threads, const Size& size, const Arm& arm,
                double seconds) {

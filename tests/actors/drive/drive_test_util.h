@@ -18,7 +18,7 @@ inline config::EnvConfig DriveConfig(const std::string& map, double density) {
 
 inline std::string ExpertPath() {
   return std::string(UNTHROTTLE_SOURCE_DIR) +
-         "/../shared/data/metadrive_ppo_expert/expert_weights.npz";
+         "/data/metadrive_ppo_expert/expert_weights.npz";
 }
 
 }  // namespace unthrottle::actors::drive_test

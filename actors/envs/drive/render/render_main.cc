@@ -37,7 +37,7 @@ int main(int argc, char** argv) {
   uint64_t seed = 0;
   double density = 0.1;
   std::string policy = "expert";
-  std::string expert_path = "../shared/data/metadrive_ppo_expert/expert_weights.npz";
+  std::string expert_path = "data/metadrive_ppo_expert/expert_weights.npz";
   std::string out = "drive";
   int frames = 8;
   int max_steps = 1000;
