@@ -1,6 +1,8 @@
-# What two roles share that is not the wire: configuration, seeding, logging, role context.
+# What the roles share that is not the wire: configuration, seeding, durable files, logging,
+# role context; and the child process with a piped stdout that tests and benchmarks start.
 find_package(spdlog REQUIRED)
 add_library(unthrottle_common STATIC
+  child_process.cc
   durable_file.cc
   json_text.cc
   run_config.cc

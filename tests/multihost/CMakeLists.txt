@@ -1,7 +1,7 @@
 # Two hosts in one machine (network namespaces and a veth pair, root only; the tests skip
 # otherwise): a whole run across them, and what the DDS profiles put on the wire.
 add_library(unthrottle_multihost_test_support STATIC test_network.cc packet_capture.cc)
-target_link_libraries(unthrottle_multihost_test_support PUBLIC Threads::Threads)
+target_link_libraries(unthrottle_multihost_test_support PUBLIC unthrottle_common Threads::Threads)
 
 add_executable(multihost_peer multihost_peer.cc)
 target_link_libraries(multihost_peer PRIVATE unthrottle_common unthrottle_wire)

@@ -1,10 +1,6 @@
 #include "tests/multihost/test_network.h"
 
-#include <fcntl.h>
-#include <poll.h>
 #include <signal.h>
-#include <spawn.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <atomic>
@@ -14,9 +10,6 @@
 #include <cstring>
 #include <sstream>
 #include <stdexcept>
-#include <thread>
-
-extern char** environ;
 
 namespace unthrottle::multihost {
 namespace {
@@ -98,88 +91,6 @@ TestNetwork::~TestNetwork() { Delete(); }
 void TestNetwork::Delete() {
   for (const Host* host : {&a_, &b_})
     if (!host->netns.empty()) Shell("ip netns del " + host->netns + " 2>/dev/null");
-}
-
-NamespaceProcess::NamespaceProcess(const std::string& netns, const std::vector<std::string>& argv,
-                                   const std::filesystem::path& log)
-    : log_(log) {
-  int pipe_fds[2];
-  if (pipe(pipe_fds) != 0) throw std::runtime_error(std::string("pipe: ") + strerror(errno));
-  posix_spawn_file_actions_t actions;
-  posix_spawn_file_actions_init(&actions);
-  posix_spawn_file_actions_adddup2(&actions, pipe_fds[1], STDOUT_FILENO);
-  posix_spawn_file_actions_addclose(&actions, pipe_fds[0]);
-  posix_spawn_file_actions_addclose(&actions, pipe_fds[1]);
-  posix_spawn_file_actions_addopen(&actions, STDERR_FILENO, log.c_str(),
-                                   O_WRONLY | O_CREAT | O_APPEND, 0644);
-  // `ip netns exec` enters the namespace and execs the program: the pid stays the program's.
-  std::vector<std::string> strings{"ip", "netns", "exec", netns};
-  strings.insert(strings.end(), argv.begin(), argv.end());
-  std::vector<char*> args;
-  for (std::string& arg : strings) args.push_back(arg.data());
-  args.push_back(nullptr);
-  const int spawned = posix_spawnp(&pid_, "ip", &actions, nullptr, args.data(), environ);
-  posix_spawn_file_actions_destroy(&actions);
-  close(pipe_fds[1]);
-  if (spawned != 0) {
-    close(pipe_fds[0]);
-    throw std::runtime_error("cannot start ip netns exec " + netns + ": " + strerror(spawned));
-  }
-  output_ = pipe_fds[0];
-}
-
-NamespaceProcess::~NamespaceProcess() {
-  if (pid_ > 0) {
-    kill(pid_, SIGKILL);
-    waitpid(pid_, nullptr, 0);
-  }
-  if (output_ >= 0) close(output_);
-}
-
-std::optional<std::string> NamespaceProcess::ReadLine(std::chrono::milliseconds timeout) {
-  const auto deadline = std::chrono::steady_clock::now() + timeout;
-  for (;;) {
-    const size_t newline = buffered_.find('\n');
-    if (newline != std::string::npos) {
-      std::string line = buffered_.substr(0, newline);
-      buffered_.erase(0, newline + 1);
-      return line;
-    }
-    const auto remaining = std::chrono::duration_cast<std::chrono::milliseconds>(
-        deadline - std::chrono::steady_clock::now());
-    if (remaining.count() <= 0) return std::nullopt;
-    pollfd descriptor{output_, POLLIN, 0};
-    if (poll(&descriptor, 1, static_cast<int>(remaining.count())) <= 0) continue;
-    char chunk[4096];
-    const ssize_t got = read(output_, chunk, sizeof(chunk));
-    if (got <= 0) return std::nullopt;
-    buffered_.append(chunk, static_cast<size_t>(got));
-  }
-}
-
-std::optional<int> NamespaceProcess::Wait(std::chrono::milliseconds timeout) {
-  const auto deadline = std::chrono::steady_clock::now() + timeout;
-  for (;;) {
-    if (pid_ <= 0) return status_;
-    int status = 0;
-    if (waitpid(pid_, &status, WNOHANG) == pid_) {
-      pid_ = -1;
-      status_ = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-      return status_;
-    }
-    if (std::chrono::steady_clock::now() >= deadline) return std::nullopt;
-    std::this_thread::sleep_for(std::chrono::milliseconds(10));
-  }
-}
-
-int NamespaceProcess::Stop(std::chrono::milliseconds grace) {
-  if (pid_ > 0) kill(pid_, SIGTERM);
-  if (const std::optional<int> status = Wait(grace)) return *status;
-  kill(pid_, SIGKILL);
-  waitpid(pid_, nullptr, 0);
-  pid_ = -1;
-  status_ = 128 + SIGKILL;
-  return *status_;
 }
 
 }  // namespace unthrottle::multihost

@@ -12,6 +12,8 @@
 #include <string>
 #include <vector>
 
+#include "common/child_process.h"
+
 namespace unthrottle::multihost {
 
 struct Host {
@@ -47,31 +49,24 @@ class TestNetwork {
 };
 
 // A program run inside a namespace (`ip netns exec NS ...`): its stdout read line by line
-// through a pipe, its stderr appended to a log file.
-class NamespaceProcess {
+// through a pipe, its stderr appended to a log file. `ip netns exec` enters the namespace and
+// execs the program, so the child's pid is the program's.
+class NamespaceProcess : public ChildProcess {
  public:
   // Starts `argv` in `netns` with this process's environment. Throws std::runtime_error.
   NamespaceProcess(const std::string& netns, const std::vector<std::string>& argv,
-                   const std::filesystem::path& log);
-  // Kills the program if it still runs.
-  ~NamespaceProcess();
-  NamespaceProcess(const NamespaceProcess&) = delete;
-  NamespaceProcess& operator=(const NamespaceProcess&) = delete;
-
-  // The next line of its output without the newline, waiting at most `timeout`; nullopt on
-  // timeout or once it closed its output.
-  std::optional<std::string> ReadLine(std::chrono::milliseconds timeout);
-  // Its exit status once it ended by itself, waiting at most `timeout`; nullopt on timeout.
-  std::optional<int> Wait(std::chrono::milliseconds timeout);
-  // Ends it unless it ended already: SIGTERM, then SIGKILL after `grace`. Its exit status.
-  int Stop(std::chrono::milliseconds grace);
+                   const std::filesystem::path& log)
+      : ChildProcess(Argv(netns, argv), {}, log), log_(log) {}
   const std::filesystem::path& log() const { return log_; }
 
  private:
-  pid_t pid_ = -1;
-  std::optional<int> status_;  // once reaped
-  int output_ = -1;
-  std::string buffered_;
+  static std::vector<std::string> Argv(const std::string& netns,
+                                       const std::vector<std::string>& argv) {
+    std::vector<std::string> full{"ip", "netns", "exec", netns};
+    full.insert(full.end(), argv.begin(), argv.end());
+    return full;
+  }
+
   std::filesystem::path log_;
 };
 

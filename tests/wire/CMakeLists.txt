@@ -14,9 +14,9 @@ add_executable(wire_tests
   rejection_test.cc
   isolation_test.cc
   two_process_test.cc
-  secure_test.cc
-  peer_process.cc)
-target_link_libraries(wire_tests PRIVATE unthrottle_wire_test_support GTest::gtest_main)
+  secure_test.cc)
+target_link_libraries(wire_tests PRIVATE unthrottle_wire_test_support unthrottle_common
+                      GTest::gtest_main)
 target_compile_definitions(wire_tests PRIVATE
   WIRE_PEER_PATH="$<TARGET_FILE:wire_peer>"
   MAKE_TEST_PKI="${CMAKE_SOURCE_DIR}/deploy/dds/make_test_pki.sh")

@@ -1,35 +1,24 @@
 #pragma once
 // The wire_peer helper run as a child process, talking to the test through its stdout.
 
-#include <sys/types.h>
-
-#include <chrono>
-#include <optional>
 #include <string>
 #include <vector>
 
+#include "common/child_process.h"
+
 namespace unthrottle::wire::testing {
 
-class PeerProcess {
+class PeerProcess : public ChildProcess {
  public:
   // Starts wire_peer (built beside the tests) with `args`. Throws std::runtime_error.
-  explicit PeerProcess(const std::vector<std::string>& args);
-  // Kills the child if it still runs.
-  ~PeerProcess();
-  PeerProcess(const PeerProcess&) = delete;
-  PeerProcess& operator=(const PeerProcess&) = delete;
-
-  // The child's next line of output (without the newline), waiting at most `timeout`;
-  // nullopt on timeout or when the child closed its output.
-  std::optional<std::string> ReadLine(std::chrono::milliseconds timeout);
-  // The child's exit status after it ends by itself, waiting at most `timeout`; nullopt on
-  // timeout (the destructor kills it).
-  std::optional<int> Wait(std::chrono::milliseconds timeout);
+  explicit PeerProcess(const std::vector<std::string>& args) : ChildProcess(Argv(args)) {}
 
  private:
-  pid_t pid_ = -1;
-  int output_ = -1;
-  std::string buffered_;
+  static std::vector<std::string> Argv(const std::vector<std::string>& args) {
+    std::vector<std::string> argv{WIRE_PEER_PATH};
+    argv.insert(argv.end(), args.begin(), args.end());
+    return argv;
+  }
 };
 
 }  // namespace unthrottle::wire::testing

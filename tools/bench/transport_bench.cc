@@ -31,7 +31,7 @@
 #include "proto/wire/domain_config.h"
 #include "proto/wire/pubsub.h"
 #include "proto/wire/waitset.h"
-#include "tools/bench/child_process.h"
+#include "common/child_process.h"
 #include "unthrottle/messages.pb.h"
 
 namespace unthrottle::bench {
