@@ -14,7 +14,8 @@ if(UNTHROTTLE_NATIVE)
   add_compile_options(-march=native)
   # GCC 12.2 (Debian 12) miscompiles with AVX-512 enabled: a std::vector<float> initialised
   # from {1,1,1,1,0,0,0,0} reads back as eight ones at -O2 (a ymm broadcast where an xmm one
-  # is needed). AVX2 and FMA stay on; AVX-512 returns with a compiler that gets it right.
+  # is needed). AVX2 and FMA stay on; clang 14, which deploy/setup.sh uses, gets AVX-512
+  # right and makes the Eigen learner about twice as fast.
   if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
     add_compile_options(-mno-avx512f)
   endif()

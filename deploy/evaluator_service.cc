@@ -95,10 +95,7 @@ void EvaluatorService::Run() {
       }
       WaitForReaders(results_, kResultReaders, context_.stop, [this] { PublishStats(); });
       results_.Publish(result);
-      if (result.final()) {
-        PublishStats();
-        return;
-      }
+      if (result.final()) PublishStats();
     }
     if (Clock::now() - last_stats > std::chrono::seconds(1)) {
       PublishStats();

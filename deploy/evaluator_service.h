@@ -1,8 +1,9 @@
 #pragma once
 // The evaluator role: evaluates every evaluation snapshot deterministically on the run's
 // fixed evaluation set, publishes the result on `eval_results` and appends it to the run's
-// curve (<run_dir>/curve.csv, deploy/curve_file.h). Returns after the final snapshot, on
-// stop, on Control STOP, or on Control CUT (the learner waits for its snapshots to be
+// curve (<run_dir>/curve.csv, deploy/curve_file.h). Returns on stop, on Control STOP, or on
+// Control CUT, not after the final snapshot: a snapshot it missed while it was restarted
+// may still come again after the final one (the learner waits for its snapshots to be
 // evaluated before it cuts).
 //
 // Results go to the launcher and the learner (which keeps a snapshot until its result

@@ -4,10 +4,12 @@
 #include <spdlog/spdlog.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <fstream>
 #include <iomanip>
 #include <map>
+#include <optional>
 #include <set>
 #include <sstream>
 
@@ -30,6 +32,9 @@ using Clock = std::chrono::steady_clock;
 constexpr std::chrono::seconds kCleanExitGrace{5};
 // How long a suspend may take: the learner's next update, evaluations, snapshots, state.
 constexpr std::chrono::seconds kSuspendTimeout{90};
+// How long a run waits after its final result for scheduled evaluations that were missed
+// (three of the learner's republishing intervals).
+constexpr std::chrono::seconds kMissingEvaluationsWait{15};
 
 std::filesystem::path DefaultBinDir() {
   std::error_code error;
@@ -104,7 +109,7 @@ class Launch {
           if (seen_results_.insert(Key(result->message)).second) {
             outcome_.curve.push_back(result->message);
             progress.last_eval = result->message;
-            final_seen_ = result->message.final();
+            if (result->message.final()) final_result_at_ = Clock::now();
             report();
             last_report = Clock::now();
           }
@@ -115,6 +120,7 @@ class Launch {
         }
         TakeControl();
         DrainStats();
+        if (final_result_at_) final_seen_ = CurveComplete();
         if (final_seen_) break;
         for (RoleExit& exit : host.Reap()) HandleExit(std::move(exit));
         JudgeCleanExits();
@@ -145,6 +151,32 @@ class Launch {
   }
 
  private:
+  // The evaluation steps of the run's schedule (the learner's: 0 with eval_at_start, each
+  // multiple of eval_every below total_steps) that have no result yet.
+  std::vector<uint64_t> MissingEvaluations() const {
+    std::vector<uint64_t> missing;
+    const uint64_t total = static_cast<uint64_t>(config_.total_steps());
+    const uint64_t every = static_cast<uint64_t>(std::max<int64_t>(0, config_.eval().eval_every()));
+    if (config_.eval().eval_at_start() && !seen_results_.count({0, false})) missing.push_back(0);
+    for (uint64_t step = every; every > 0 && step < total; step += every)
+      if (!seen_results_.count({step, false})) missing.push_back(step);
+    return missing;
+  }
+
+  // After the final result: whether the curve is complete. An evaluation the evaluator
+  // missed while it was being restarted comes again (the learner republishes unacknowledged
+  // snapshots every few seconds); one that has not come within kMissingEvaluationsWait is
+  // recorded as a fault and the run completes without it.
+  bool CurveComplete() {
+    const std::vector<uint64_t> missing = MissingEvaluations();
+    if (missing.empty()) return true;
+    if (Clock::now() - *final_result_at_ < kMissingEvaluationsWait) return false;
+    std::string steps;
+    for (uint64_t step : missing) steps += (steps.empty() ? "" : ", ") + std::to_string(step);
+    Record("evaluator", "no evaluation of steps " + steps, "run completed without them");
+    return true;
+  }
+
   std::vector<std::string> RoleNames() const {
     std::vector<std::string> roles = {"replay", "learner", "evaluator"};
     for (int actor = 0; actor < config_.actor().num_actors(); ++actor)
@@ -324,7 +356,8 @@ class Launch {
   std::map<std::string, Clock::time_point> last_stats_;
   std::map<std::string, int> restarts_;
   std::vector<std::pair<RoleExit, Clock::time_point>> pending_clean_;
-  bool final_seen_ = false;
+  bool final_seen_ = false;  // the final result and every scheduled one are in
+  std::optional<Clock::time_point> final_result_at_;
   bool suspending_ = false;
   Clock::time_point suspend_deadline_{};
   std::optional<uint64_t> cut_;

@@ -1,6 +1,9 @@
 #!/usr/bin/env bash
 # Installs every Debian package unthrottle needs (only what is missing; apt-get update only
 # then), configures and builds in Release. Idempotent and quiet when everything is present.
+# The compiler is clang 14 unless CC/CXX say otherwise: Debian 12's GCC 12.2 miscompiles
+# AVX-512 code on this project's machines, and the learner's Eigen backend is about twice as
+# fast with it (CMakeLists.txt turns AVX-512 off under GCC < 13).
 #
 #   deploy/setup.sh [BUILD_DIR]     (default: build)
 set -euo pipefail
@@ -19,7 +22,8 @@ packages=(
   libcli11-dev libspdlog-dev libfmt-dev libzstd-dev
   python3 python3-matplotlib python3-protobuf
   openssl iproute2 procps
-  clang-14 libclang-rt-14-dev   # tools/fuzz/run_fuzzers.sh: libFuzzer with ASan and UBSan
+  clang-14                      # the compiler (see above)
+  libclang-rt-14-dev            # tools/fuzz/run_fuzzers.sh: libFuzzer with ASan and UBSan
 )
 
 missing=()
@@ -39,6 +43,6 @@ if ((${#missing[@]})); then
 fi
 
 if [[ ! -f "$build_dir/CMakeCache.txt" ]]; then
-  cmake -S "$here" -B "$build_dir" -DCMAKE_BUILD_TYPE=Release
+  CC=${CC:-clang-14} CXX=${CXX:-clang++-14} cmake -S "$here" -B "$build_dir" -DCMAKE_BUILD_TYPE=Release
 fi
 cmake --build "$build_dir" -j"$(nproc)"

@@ -17,7 +17,7 @@ namespace {
 TEST(ActorRestart, KilledActorIsRestartedAndTheRunCompletesStoringEveryStepOnce) {
   testing::TempDir dir("actor-restart");
   const auto run_dir = dir.path() / "run";
-  const int64_t steps = 4000;
+  const int64_t steps = 10000;  // the kill lands at 800: most of the run is still ahead
   LaunchOptions options;
   options.config = testing::SmallToyRun(/*seed=*/9, steps, "process");
   options.run_dir = run_dir;

@@ -26,7 +26,10 @@ using testing::ReadFile;
 using testing::SmallToyRun;
 using testing::TempDir;
 
-constexpr int64_t kSteps = 1500;
+// Long enough that a role killed after the first 700-900 steps still has most of the run
+// ahead of it: with the Eigen learner a lockstep toy run takes well over 1000 steps/s, and
+// a kill that lands after the learner's last update finds nothing to recover.
+constexpr int64_t kSteps = 6000;
 constexpr int64_t kLearningStarts = 300;
 
 // Runs `options` on a thread; once `steps` were collected, sends `signal` to the role process
@@ -57,13 +60,14 @@ RunOutcome RunAndSignal(LaunchOptions options, const std::string& executable, in
   return outcome;
 }
 
-// The evaluation steps every run of kSteps has, each exactly once.
+// The evaluation steps every run of kSteps has (eval_every 400), each exactly once.
 void ExpectFullCurve(const fs::path& run_dir) {
   std::multiset<std::pair<uint64_t, bool>> steps;
   for (const msg::EvalResult& row : ReadCurve(run_dir / "curve.csv").rows)
     steps.insert({row.env_step(), row.final()});
-  const std::multiset<std::pair<uint64_t, bool>> expected = {
-      {400, false}, {800, false}, {1200, false}, {1500, true}};
+  std::multiset<std::pair<uint64_t, bool>> expected;
+  for (uint64_t step = 400; step < kSteps; step += 400) expected.insert({step, false});
+  expected.insert({kSteps, true});
   EXPECT_EQ(steps, expected) << ReadFile(run_dir / "curve.csv");
 }
 
