@@ -65,6 +65,17 @@ ActorService::ActorService(const RoleContext& context, uint32_t actor_id,
         "actor id " + std::to_string(actor_id) +
         " is outside actor.num_actors = " + std::to_string(context.config.actor().num_actors()));
   }
+  const config::ActorConfig& actor = context.config.actor();
+  const int64_t held_back =
+      static_cast<int64_t>(actor.blame_history()) * actor.envs_per_actor() * actor.num_actors();
+  if (collector_.spec().has_failures && total_updates_ > 0 && held_back > learning_starts_) {
+    throw std::invalid_argument(
+        "replay.learning_starts " + std::to_string(learning_starts_) + " is below the " +
+        std::to_string(held_back) + " transitions that " + collector_.spec().name +
+        "'s blame windows may hold back (actor.blame_history x envs_per_actor x num_actors): "
+        "the first update would find nothing to sample");
+  }
+  blamed_.assign(collector_.spec().act_dim, 0);
   if (!options_.restore) return;
   const std::filesystem::path path = ActorStatePath(context.run_dir, actor_id);
   try {
@@ -130,7 +141,8 @@ void ActorService::HandleCredit(const msg::Credit& credit) {
   } else if (credit.replay_instance() != credit_state_->replay_instance()) {
     CatchUpRestartedReplay(credit);
   }
-  if (!credit_state_ || credit.actor_inserted() != credit_state_->actor_inserted())
+  if (!credit_state_ || credit.actor_inserted() != credit_state_->actor_inserted() ||
+      credit.actor_collected() != credit_state_->actor_collected())
     inserted_changed_ = Clock::now();
   credit_state_ = credit;
   log_.Acknowledge(credit.actor_inserted(), credit.actor_persisted());
@@ -153,6 +165,7 @@ void ActorService::Reconcile(const msg::Credit& credit) {
       try {
         const int fresh = collector_.RestoreState(CollectorStateFromProto(saved));
         sent_ = saved.sent();
+        reported_ = collector_.steps();
         episodes_ended_ = saved.episodes();
         log_ = std::move(saved_log);
         spdlog::info(
@@ -183,6 +196,7 @@ void ActorService::CatchUpRestartedReplay(const msg::Credit& credit) {
     spdlog::warn("{}: the replay restarted holding {} of the {} transitions sent; sending {} again",
                  name_, have, sent_, sent_ - have);
     Resend(*missing);
+    Report();
     return;
   }
   spdlog::warn(
@@ -198,21 +212,28 @@ void ActorService::StartOverAt(uint64_t have) {
   collector_.ResumeAt(have);
   pending_.Clear();
   sent_ = have;
+  reported_ = have;
   log_.Reset(have);
   ++started_over_;
 }
 
 void ActorService::ResendIfStuck() {
-  if (!credit_state_ || credit_state_->actor_inserted() >= sent_) return;
+  if (!credit_state_ ||
+      (credit_state_->actor_inserted() >= sent_ && credit_state_->actor_collected() >= reported_))
+    return;
   const Clock::time_point now = Clock::now();
   if (now - inserted_changed_ < kResendAfter || now - last_resend_ < kResendAfter) return;
   last_resend_ = now;
   const uint64_t have = credit_state_->actor_inserted();
-  if (std::optional<std::vector<msg::TransitionBatch>> missing = log_.After(have)) {
-    spdlog::warn("{}: the replay holds {} of the {} transitions sent after {} s; sending {} again",
-                 name_, have, sent_, kResendAfter.count(), sent_ - have);
-    Resend(*missing);
+  if (have < sent_) {
+    if (std::optional<std::vector<msg::TransitionBatch>> missing = log_.After(have)) {
+      spdlog::warn(
+          "{}: the replay holds {} of the {} transitions sent after {} s; sending {} again", name_,
+          have, sent_, kResendAfter.count(), sent_ - have);
+      Resend(*missing);
+    }
   }
+  Report();
 }
 
 void ActorService::Resend(const std::vector<msg::TransitionBatch>& batches) {
@@ -292,16 +313,16 @@ bool ActorService::AwaitReplayReader() {
   return true;
 }
 
-int64_t ActorService::EstimatedGlobalSent() const {
+int64_t ActorService::EstimatedGlobalReported() const {
   const msg::Credit& credit = *credit_state_;
-  return static_cast<int64_t>(credit.inserted_total()) + static_cast<int64_t>(sent_) -
-         static_cast<int64_t>(credit.actor_inserted());
+  return static_cast<int64_t>(credit.collected_total()) + static_cast<int64_t>(reported_) -
+         static_cast<int64_t>(credit.actor_collected());
 }
 
 int64_t ActorService::EstimatedGlobalCollected() const {
   const msg::Credit& credit = *credit_state_;
-  return static_cast<int64_t>(credit.inserted_total()) + static_cast<int64_t>(collector_.steps()) -
-         static_cast<int64_t>(credit.actor_inserted());
+  return static_cast<int64_t>(credit.collected_total()) + static_cast<int64_t>(collector_.steps()) -
+         static_cast<int64_t>(credit.actor_collected());
 }
 
 int64_t ActorService::UpdatesDue(int64_t est_global) const {
@@ -312,7 +333,7 @@ int64_t ActorService::UpdatesDue(int64_t est_global) const {
 }
 
 int64_t ActorService::RequiredVersion() const {
-  return std::min(UpdatesDue(EstimatedGlobalSent()) - max_weight_lag_, total_updates_);
+  return std::min(UpdatesDue(EstimatedGlobalReported()) - max_weight_lag_, total_updates_);
 }
 
 void ActorService::BeginWait(Wait wait) {
@@ -382,31 +403,45 @@ void ActorService::StepEnvironments() {
   const int count = static_cast<int>(std::min<uint64_t>(collector_.num_envs(), credit_left));
   const int64_t warm_up_left = learning_starts_ - EstimatedGlobalCollected();
   const int uniform = static_cast<int>(std::clamp<int64_t>(warm_up_left, 0, count));
-  const bool was_empty = pending_.count() == 0;
+  const bool all_reported = reported_ == collector_.steps();
   collector_.Step(*policy_, count, uniform, pending_, ended_);
   const Clock::time_point now = Clock::now();
-  if (was_empty) pending_since_ = now;
+  if (all_reported) pending_since_ = now;
   if (!ended_.empty()) {
     Flush();
     for (const msg::EpisodeSummary& summary : ended_) episodes_.Publish(summary);
     episodes_ended_ += ended_.size();
-  } else if (pending_.count() >= flush_transitions_ ||
-             (pending_.count() > 0 && now - pending_since_ >= flush_after_)) {
+  } else if (pending_.count() >= flush_transitions_ || now - pending_since_ >= flush_after_) {
     Flush();
   }
 }
 
 void ActorService::Flush() {
-  if (pending_.count() == 0) return;
+  if (pending_.count() == 0 && reported_ == collector_.steps()) return;
   pending_.set_actor_id(actor_id_);
   pending_.set_obs_dim(static_cast<uint32_t>(collector_.spec().obs_dim));
   pending_.set_act_dim(static_cast<uint32_t>(collector_.spec().act_dim));
   pending_.set_actor_steps(collector_.steps());
   pending_.set_sent_before(sent_);
   transitions_.Publish(pending_);
-  sent_ += pending_.count();
-  log_.Add(pending_, sent_);
+  reported_ = collector_.steps();
+  if (pending_.count() > 0) {
+    sent_ += pending_.count();
+    const int act_dim = collector_.spec().act_dim;
+    for (int i = 0; i < pending_.blame_size(); ++i) blamed_[i % act_dim] += pending_.blame(i) != 0;
+    log_.Add(pending_, sent_);
+  }
   pending_.Clear();
+}
+
+void ActorService::Report() {
+  msg::TransitionBatch report;
+  report.set_actor_id(actor_id_);
+  report.set_obs_dim(static_cast<uint32_t>(collector_.spec().obs_dim));
+  report.set_act_dim(static_cast<uint32_t>(collector_.spec().act_dim));
+  report.set_actor_steps(reported_);
+  report.set_sent_before(sent_);
+  transitions_.Publish(report);
 }
 
 void ActorService::Suspend(const char* why) {
@@ -481,7 +516,10 @@ void ActorService::PublishStats(Clock::time_point now) {
       interval > 0 ? static_cast<double>(steps - steps_at_last_stats_) / interval : 0;
   values["actor_steps"] = static_cast<double>(steps);
   values["sent"] = static_cast<double>(sent_);
+  values["reported"] = static_cast<double>(reported_);
   values["held_back"] = static_cast<double>(collector_.held());
+  for (size_t d = 0; d < blamed_.size(); ++d)
+    values["blamed/" + std::to_string(d)] = static_cast<double>(blamed_[d]);
   values["episodes"] = static_cast<double>(episodes_ended_);
   values["credit_waits"] = static_cast<double>(credit_waits_);
   values["credit_wait_s"] = credit_wait_s_ + (waiting_ == Wait::kCredit ? waiting : 0.0);
@@ -494,7 +532,7 @@ void ActorService::PublishStats(Clock::time_point now) {
     if (policy_) {
       // Updates between the policy acted with and the one the protocol would have by now.
       values["policy_lag"] = static_cast<double>(std::max<int64_t>(
-          0, UpdatesDue(EstimatedGlobalSent()) - static_cast<int64_t>(policy_->version())));
+          0, UpdatesDue(EstimatedGlobalReported()) - static_cast<int64_t>(policy_->version())));
     }
   }
   values["finished"] = finished_ ? 1.0 : 0.0;

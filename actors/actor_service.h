@@ -13,25 +13,31 @@
 //    credit; with fewer left it steps only that many environments (round-robin), so credit is
 //    never exceeded and a lead below K cannot stall the run.
 // 4. Needs a policy of version >= required, required = min(U, max(0, floor((est_global - ls) *
-//    ups)) - max_weight_lag) with est_global = inserted_total + (own_sent - actor_inserted),
-//    U = floor((T - ls) * ups) (0 when T <= ls).
-// 5. Before blocking on 3 or 4 the pending batch is sent: the replay cannot serve the learner
-//    (and the learner cannot publish the weights waited for) without it.
+//    ups)) - max_weight_lag) with est_global = collected_total + (own_reported -
+//    actor_collected), U = floor((T - ls) * ups) (0 when T <= ls).
+// 5. Before blocking on 3 or 4 the pending batch is sent, with the report of the steps taken
+//    (TransitionBatch.actor_steps) even when it holds no transition: the replay cannot serve
+//    the learner (and the learner cannot publish the weights waited for) without it.
 // 6. Steps: the first max(0, ls - est_collected) of the stepped environments act uniformly
-//    (est_collected = inserted_total + (own_steps - actor_inserted): steps taken, sent or
-//    not), the others sample from the policy; mean_action = tanh(mu) of the policy always.
+//    (est_collected = collected_total + (own_steps - actor_collected): steps taken, reported
+//    or not), the others sample from the policy; mean_action = tanh(mu) of the policy always.
 // 7. Sends the pending batch when it holds actor.flush_transitions transitions, when its
-//    oldest waited actor.flush_ms, and when an episode ended (after which its EpisodeSummary
-//    goes on `episodes`).
+//    oldest unreported step waited actor.flush_ms, and when an episode ended (after which its
+//    EpisodeSummary goes on `episodes`).
+// own_reported is the actor_steps of the last batch sent; collected_total and actor_collected
+// come with the credit (replay/rate_limiter.h).
 // About once a second it publishes Stats{role "actor/<id>"} on `stats` ("finished" = 1 in
 // the last one when the budget is used).
 //
-// Known limit: for environments with failure semantics (EnvSpec.has_failures), each blame
-// window holds up to actor.blame_history transitions of the running episode unsent. Under
-// lockstep (max_step_lead 1, max_weight_lag 0) the replay then never receives the transitions
-// the learner's next update needs while the actor waits for that update: a deadlock until
-// the flow-control rules account for held-back transitions (the driving issue). The toy
-// environment has no failures and holds nothing back.
+// Blame windows and flow control: for environments with failure semantics
+// (EnvSpec.has_failures), each blame window holds up to actor.blame_history transitions of the
+// running episode unsent (ALGORITHM.md section 3). The run is paced by the steps the actors
+// report, not by the transitions they sent, so the held-back ones never stall it: in lockstep
+// the actor reports step ls + k before it waits, the replay serves update k from what has
+// left the windows, and the learner's weights k let the actor go on. The first update needs
+// one row to sample, so such an environment needs replay.learning_starts >= blame_history x
+// envs_per_actor x num_actors (checked at construction). The toy environment has no
+// failures and holds nothing back: there reported steps and sent transitions are the same.
 //
 // A restarted actor (its first credit reports actor_inserted > 0) continues its step count
 // from actor_inserted.
@@ -88,8 +94,8 @@ class ActorService {
 
   // Makes the environments and endpoints (so that readers are discoverable before Run), and
   // reads the saved state when restoring (an unreadable or foreign one is logged and
-  // ignored). Throws std::invalid_argument on a bad configuration and wire::WireError from
-  // DDS.
+  // ignored). Throws std::invalid_argument on a bad configuration (also learning_starts below
+  // what the blame windows may hold back, above) and wire::WireError from DDS.
   ActorService(const RoleContext& context, uint32_t actor_id, ActorServiceOptions options = {});
 
   // Runs the actor until done (see above). Throws std::invalid_argument on weights that do
@@ -126,7 +132,7 @@ class ActorService {
   // The run protocol's discovery rule for `transitions`: one reader (the replay).
   bool AwaitReplayReader();
 
-  int64_t EstimatedGlobalSent() const;
+  int64_t EstimatedGlobalReported() const;
   int64_t EstimatedGlobalCollected() const;
   // Updates the protocol asks for after est_global steps: min(U, max(0, floor(...))).
   int64_t UpdatesDue(int64_t est_global) const;
@@ -136,7 +142,12 @@ class ActorService {
   void BeginWait(Wait wait);
   void EndWait();
   void StepEnvironments();
+  // Sends the pending transitions with the report of the steps taken; nothing when there is
+  // neither.
   void Flush();
+  // Sends the report of the steps taken again, in a batch without transitions (a restarted
+  // replay may lack the last one).
+  void Report();
   void Finish();
   void PublishStats(Clock::time_point now);
 
@@ -170,7 +181,9 @@ class ActorService {
 
   msg::TransitionBatch pending_;
   Clock::time_point pending_since_;
-  uint64_t sent_ = 0;  // own_sent: transitions published by this actor
+  uint64_t sent_ = 0;             // own_sent: transitions published by this actor
+  uint64_t reported_ = 0;         // own_reported: the actor_steps of the last batch published
+  std::vector<uint64_t> blamed_;  // per action dimension: transitions sent with blame 1
   std::vector<msg::EpisodeSummary> ended_;
 
   // Stats.

@@ -21,6 +21,7 @@ RateLimiter::RateLimiter(const RateLimiterOptions& options) : options_(options) 
     throw std::invalid_argument("rate limiter: num_actors must be positive");
   state_.actor_inserted.assign(options.num_actors, 0);
   state_.actor_credit.assign(options.num_actors, 0);
+  state_.actor_collected.assign(options.num_actors, 0);
   Grant();
 }
 
@@ -44,14 +45,21 @@ void RateLimiter::RecordRequest(uint64_t k) {
 
 void RateLimiter::RecordInsert(uint32_t actor_id, uint64_t steps) {
   state_.inserted_total += steps;
-  uint64_t& inserted = state_.actor_inserted[actor_id];
+  state_.actor_inserted[actor_id] += steps;
+  RecordCollected(actor_id, state_.actor_inserted[actor_id]);
+}
+
+void RateLimiter::RecordCollected(uint32_t actor_id, uint64_t actor_steps) {
+  uint64_t& collected = state_.actor_collected[actor_id];
+  if (actor_steps <= collected) return;
+  collected_total_ += actor_steps - collected;
+  collected = actor_steps;
   uint64_t& credit = state_.actor_credit[actor_id];
-  inserted += steps;
-  if (inserted > credit) {
-    granted_total_ += inserted - credit;
-    credit = inserted;
+  if (collected > credit) {
+    granted_total_ += collected - credit;
+    credit = collected;
   }
-  if (steps > 0 && inserted == credit && !budget_exhausted()) ++state_.actor_waits;
+  if (collected == credit && !budget_exhausted()) ++state_.actor_waits;
 }
 
 void RateLimiter::RecordServe() {
@@ -65,14 +73,13 @@ uint64_t RateLimiter::Allowance() const {
 }
 
 double RateLimiter::MeasuredRatio() const {
-  if (state_.inserted_total <= options_.learning_starts) return 0.0;
+  if (collected_total_ <= options_.learning_starts) return 0.0;
   return static_cast<double>(state_.served) /
-         static_cast<double>(state_.inserted_total - options_.learning_starts);
+         static_cast<double>(collected_total_ - options_.learning_starts);
 }
 
 double RateLimiter::Lead() const {
-  return static_cast<double>(state_.inserted_total) -
-         static_cast<double>(options_.learning_starts) -
+  return static_cast<double>(collected_total_) - static_cast<double>(options_.learning_starts) -
          static_cast<double>(state_.served) / options_.updates_per_step;
 }
 
@@ -82,7 +89,7 @@ void RateLimiter::Grant() {
   const uint64_t room = allowance - granted_total_;
   const uint32_t n = options_.num_actors;
   std::vector<uint64_t>& credit = state_.actor_credit;
-  auto unused = [this](uint32_t i) { return state_.actor_credit[i] - state_.actor_inserted[i]; };
+  auto unused = [this](uint32_t i) { return state_.actor_credit[i] - state_.actor_collected[i]; };
 
   std::vector<uint32_t> order(n);
   std::iota(order.begin(), order.end(), 0u);
@@ -119,24 +126,40 @@ void RateLimiter::Restore(const State& state) {
                                 std::to_string(state.actor_inserted.size()) + " actors, the run " +
                                 std::to_string(n));
   }
+  State restored = state;
+  if (restored.actor_collected.empty()) restored.actor_collected = restored.actor_inserted;
+  if (restored.actor_collected.size() != n) {
+    throw std::invalid_argument("rate limiter: state has collected steps of " +
+                                std::to_string(restored.actor_collected.size()) +
+                                " actors, the run " + std::to_string(n));
+  }
   uint64_t inserted = 0;
   uint64_t granted = 0;
+  uint64_t collected = 0;
   for (uint32_t i = 0; i < n; ++i) {
-    if (state.actor_credit[i] < state.actor_inserted[i]) {
-      throw std::invalid_argument("rate limiter: actor " + std::to_string(i) + " has credit " +
-                                  std::to_string(state.actor_credit[i]) + " below its " +
-                                  std::to_string(state.actor_inserted[i]) + " inserted steps");
+    if (restored.actor_collected[i] < restored.actor_inserted[i]) {
+      throw std::invalid_argument("rate limiter: actor " + std::to_string(i) + " collected " +
+                                  std::to_string(restored.actor_collected[i]) +
+                                  " steps, fewer than its " +
+                                  std::to_string(restored.actor_inserted[i]) + " inserted ones");
     }
-    inserted += state.actor_inserted[i];
-    granted += state.actor_credit[i];
+    if (restored.actor_credit[i] < restored.actor_collected[i]) {
+      throw std::invalid_argument("rate limiter: actor " + std::to_string(i) + " has credit " +
+                                  std::to_string(restored.actor_credit[i]) + " below its " +
+                                  std::to_string(restored.actor_collected[i]) + " collected steps");
+    }
+    inserted += restored.actor_inserted[i];
+    granted += restored.actor_credit[i];
+    collected += restored.actor_collected[i];
   }
   if (inserted != state.inserted_total) {
     throw std::invalid_argument("rate limiter: actors' inserted steps sum to " +
                                 std::to_string(inserted) + ", inserted_total is " +
                                 std::to_string(state.inserted_total));
   }
-  state_ = state;
+  state_ = std::move(restored);
   granted_total_ = granted;
+  collected_total_ = collected;
   Grant();
 }
 

@@ -5,13 +5,24 @@
 //
 // Units: steps and inserts are environment transitions; requests are sample requests (one per
 // gradient update), indexed k = 1, 2, ... Notation: ls = learning_starts, ups =
-// updates_per_step, L = max_step_lead, T = total_steps, N = num_actors, I = inserted_total,
-// S = requests served.
+// updates_per_step, L = max_step_lead, T = total_steps, N = num_actors, I = inserted_total
+// (rows stored), E = collected_total (environment steps the actors reported taking), S =
+// requests served.
 //
-//   request k is servable  iff  I >= ls + ceil(k / ups)
+// Collected, not inserted, paces the run. An actor holds the newest transitions of a running
+// episode in its blame windows (ALGORITHM.md section 3) and reports its steps
+// (TransitionBatch.actor_steps) with every batch, also with one that carries none of them, so
+// E_i >= I_i, and E_i - I_i is what actor i holds back. A request is servable once enough
+// steps were *collected*; the sample is drawn from the rows stored, which leaves the held-back
+// transitions of running episodes out, as a single-process implementation of the window does.
+// Credit counts collected steps too. Where nothing is held back (environments without
+// failures), E == I and this is the protocol as counted in rows.
+//
+//   request k is servable  iff  E >= ls + ceil(k / ups)
 //   global allowance       G  = min(T, ls + ceil((S + 1) / ups) + L - 1)
 //   actor credit           C_i (absolute: actor i may have taken C_i steps in total), with
-//                          sum_i C_i <= G <= T, C_i never decreasing, and C_0 == G for N = 1.
+//                          sum_i C_i <= G <= T, C_i >= E_i, C_i never decreasing, and
+//                          C_0 == G for N = 1.
 //
 // ceil(k / ups) is computed as the least n with floor(n * ups) >= k in double arithmetic, the
 // same arithmetic as the learner's U = floor((T - ls) * ups) and the actors' required policy
@@ -21,9 +32,9 @@
 // State: O(N). Every method is O(1) except the constructor, RecordServe and Restore, which
 // hand out credit in O(N log N).
 //
-// The sum of credit can pass G (even T) only when an actor inserted more than it was granted
-// (RecordInsert), which an actor that follows the protocol never does; then no credit is
-// granted until G is above the sum again.
+// The sum of credit can pass G (even T) only when an actor reported more steps than it was
+// granted (RecordInsert, RecordCollected), which an actor that follows the protocol never
+// does; then no credit is granted until G is above the sum again.
 //
 // Not thread-safe: the replay service's loop thread owns it.
 
@@ -47,9 +58,12 @@ class RateLimiter {
     uint64_t inserted_total = 0;
     uint64_t served = 0;
     std::vector<uint64_t> actor_inserted;  // N entries, summing to inserted_total
-    std::vector<uint64_t> actor_credit;    // N entries, C_i >= actor_inserted[i]
+    std::vector<uint64_t> actor_credit;    // N entries, C_i >= actor_collected[i]
     uint64_t learner_waits = 0;
     uint64_t actor_waits = 0;
+    // N entries, E_i >= actor_inserted[i]; empty (a state from before collected steps were
+    // counted) means equal to actor_inserted.
+    std::vector<uint64_t> actor_collected;
   };
 
   // Grants the initial allowance G = min(T, ls + ceil(1 / ups) + L - 1) at once. Throws
@@ -61,18 +75,23 @@ class RateLimiter {
   // StepsToServe(0) == ls. Monotone in k.
   uint64_t StepsToServe(uint64_t k) const;
 
-  // Whether request k may be served now: inserted_total >= StepsToServe(k). Never blocks;
-  // once true it stays true (inserts only grow).
-  bool CanServe(uint64_t k) const { return state_.inserted_total >= StepsToServe(k); }
+  // Whether request k may be served now: collected_total >= StepsToServe(k). Never blocks;
+  // once true it stays true (collected steps only grow).
+  bool CanServe(uint64_t k) const { return collected_total_ >= StepsToServe(k); }
 
   // Records that request k arrived; counts one learner wait when it cannot be served yet.
   void RecordRequest(uint64_t k);
 
-  // Records that actor `actor_id` (< N) contributed `steps` transitions to the table.
-  // Raises that actor's credit to what it has used if it ran past it (an actor that ignored
-  // its credit), and counts one actor wait when the actor has now used all its
-  // credit while the budget is not exhausted (it must wait for the learner).
+  // Records that actor `actor_id` (< N) contributed `steps` transitions to the table; its
+  // collected steps are at least its stored ones (RecordCollected).
   void RecordInsert(uint32_t actor_id, uint64_t steps);
+
+  // Records that actor `actor_id` (< N) reported having taken `actor_steps` steps in total
+  // (TransitionBatch.actor_steps); a report below an earlier one changes nothing. Raises that
+  // actor's credit to what it has used if it ran past it (an actor that ignored its credit),
+  // and counts one actor wait when the actor has now used all its credit while the budget is
+  // not exhausted (it must wait for the learner).
+  void RecordCollected(uint32_t actor_id, uint64_t actor_steps);
 
   // Records that one request was served (the caller checked CanServe). S grows by one, which
   // may raise G; the new room G - sum_i C_i goes to the actors with the least unused credit
@@ -86,17 +105,20 @@ class RateLimiter {
   uint64_t actor_credit(uint32_t actor_id) const { return state_.actor_credit[actor_id]; }
   uint64_t actor_inserted(uint32_t actor_id) const { return state_.actor_inserted[actor_id]; }
   uint64_t inserted_total() const { return state_.inserted_total; }
+  // E_i and E: environment steps reported collected, by actor i and by all.
+  uint64_t actor_collected(uint32_t actor_id) const { return state_.actor_collected[actor_id]; }
+  uint64_t collected_total() const { return collected_total_; }
   uint64_t served() const { return state_.served; }
   // sum_i C_i: steps granted to all actors together.
   uint64_t granted_total() const { return granted_total_; }
   // True once sum_i C_i == T: no actor will get more credit.
   bool budget_exhausted() const { return granted_total_ >= options_.total_steps; }
 
-  // Updates served per transition past learning_starts: S / (I - ls); 0 while I <= ls.
+  // Updates served per step collected past learning_starts: S / (E - ls); 0 while E <= ls.
   // Converges to ups in a run that keeps the learner busy.
   double MeasuredRatio() const;
   // How far collection is ahead of what the served updates needed, in steps:
-  // I - ls - S / ups. At most about L once learning started; negative before.
+  // E - ls - S / ups. At most about L once learning started; negative before.
   double Lead() const;
   uint64_t learner_waits() const { return state_.learner_waits; }
   uint64_t actor_waits() const { return state_.actor_waits; }
@@ -104,9 +126,9 @@ class RateLimiter {
   const RateLimiterOptions& options() const { return options_; }
   const State& state() const { return state_; }
   // Replaces the state (snapshot restore). Throws std::invalid_argument when it does not fit
-  // the options: wrong number of actors, actor_inserted not summing to inserted_total, or a
-  // credit below what its actor used. Then grants what the options allow beyond it (a
-  // restored run with a larger T continues).
+  // the options: wrong number of actors, actor_inserted not summing to inserted_total,
+  // collected steps below the stored ones, or a credit below what its actor used. Then grants what
+  // the options allow beyond it (a restored run with a larger T continues).
   void Restore(const State& state);
 
  private:
@@ -116,6 +138,7 @@ class RateLimiter {
   RateLimiterOptions options_;
   State state_;
   uint64_t granted_total_ = 0;
+  uint64_t collected_total_ = 0;  // sum_i actor_collected
 };
 
 }  // namespace unthrottle::replay

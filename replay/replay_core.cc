@@ -1,5 +1,6 @@
 #include "replay/replay_core.h"
 
+#include <algorithm>
 #include <stdexcept>
 
 #include "common/seeding.h"
@@ -88,8 +89,17 @@ AdmitResult ReplayCore::Admit(const msg::TransitionBatch& batch) {
                 " would take the run past total_steps " + std::to_string(total_steps) + " (" +
                 std::to_string(limiter_.inserted_total()) + " stored)"};
   }
+  const uint64_t reported = std::max(batch.actor_steps(), limiter_.actor_collected(actor));
+  if (limiter_.collected_total() - limiter_.actor_collected(actor) + reported > total_steps) {
+    ++counters_.rejected_batches;
+    return {Admission::kRejected,
+            "actor " + std::to_string(actor) + " reports " + std::to_string(batch.actor_steps()) +
+                " steps, which would take the run past total_steps " + std::to_string(total_steps) +
+                " (" + std::to_string(limiter_.collected_total()) + " collected)"};
+  }
   table_.Insert(batch);
   limiter_.RecordInsert(actor, count);
+  limiter_.RecordCollected(actor, batch.actor_steps());
   ++counters_.accepted_batches;
   return {Admission::kInserted, {}};
 }
@@ -125,7 +135,7 @@ bool ReplayCore::ServeNext(msg::SampleBatch* out) {
     const auto [k, batch_size] = *repeats_.begin();
     repeats_.erase(repeats_.begin());
     table_.Sample(k, batch_size, repeat_sampler_, out);
-    out->set_env_steps(limiter_.inserted_total());
+    out->set_env_steps(limiter_.collected_total());
     ++counters_.repeated_requests;
     return true;
   }
@@ -138,7 +148,7 @@ bool ReplayCore::ServeNext(msg::SampleBatch* out) {
   }
   if (!limiter_.CanServe(k)) return false;
   table_.Sample(k, batch_size, out);
-  out->set_env_steps(limiter_.inserted_total());
+  out->set_env_steps(limiter_.collected_total());
   limiter_.RecordServe();
   pending_.erase(pending_.begin());
   last_served_index_ = k;
@@ -151,6 +161,8 @@ msg::Credit ReplayCore::CreditFor(uint32_t actor_id) const {
   credit.set_max_actor_steps(limiter_.actor_credit(actor_id));
   credit.set_inserted_total(limiter_.inserted_total());
   credit.set_actor_inserted(limiter_.actor_inserted(actor_id));
+  credit.set_collected_total(limiter_.collected_total());
+  credit.set_actor_collected(limiter_.actor_collected(actor_id));
   credit.set_budget_exhausted(limiter_.budget_exhausted());
   return credit;
 }

@@ -6,7 +6,8 @@
 //
 // Per-actor sequence: TransitionBatch.actor_steps is the number of steps the actor had taken
 // when it sent the batch, and an actor never sends more transitions than it took (it may hold
-// some back for a while: blame windows). So a batch that would leave more transitions of its
+// some back for a while: blame windows; a batch may then carry none, only the report of its
+// steps, which paces the run: rate_limiter.h). So a batch that would leave more transitions of its
 // actor stored than actor_steps, inserted_i + count > actor_steps, repeats transitions already
 // stored: an actor restarted from a credit older than its last batch, or a batch sent twice.
 // It is rejected whole as a duplicate; the count of stored transitions per actor
@@ -79,18 +80,19 @@ class ReplayCore {
   // naming the field when env.obs_dim or env.act_dim is unset or the options are unusable.
   explicit ReplayCore(const config::RunConfig& config);
 
-  // Validates the batch and the actor's step sequence, then inserts it whole, or returns why
-  // not (the reason names the field and row, or the steps). Never modifies stored rows of a
-  // batch it refuses.
+  // Validates the batch and the actor's step sequence, then inserts it whole and records the
+  // steps it reports (RateLimiter::RecordCollected), or returns why not (the reason names the
+  // field and row, or the steps): also when its actor_steps would take the steps collected
+  // past total_steps. Never modifies stored rows of a batch it refuses.
   AdmitResult Admit(const msg::TransitionBatch& batch);
 
   // Queues a request for ServeNext; counts one learner wait when it cannot be served at once.
   // Returns the reason when refused (and counts it).
   std::optional<std::string> AddRequest(const msg::SampleRequest& request);
 
-  // Serves the lowest pending request if the rate limiter allows it now: fills `out` (rows
-  // from the sampler, env_steps = inserted_total) and returns true; otherwise false and
-  // `out` untouched. Serving may raise actors' credit.
+  // Serves the lowest pending request if the rate limiter allows it now and the table holds
+  // a row: fills `out` (rows from the sampler, env_steps = collected_total) and returns true;
+  // otherwise false and `out` untouched. Serving may raise actors' credit.
   bool ServeNext(msg::SampleBatch* out);
 
   // The credit message for one actor (< num_actors) as things stand.

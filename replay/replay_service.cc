@@ -33,7 +33,8 @@ bool ShouldLog(uint64_t count) { return count <= kLogFirst || count % kLogEvery 
 bool SameCredit(const msg::Credit& a, const msg::Credit& b) {
   return a.max_actor_steps() == b.max_actor_steps() && a.inserted_total() == b.inserted_total() &&
          a.actor_inserted() == b.actor_inserted() && a.budget_exhausted() == b.budget_exhausted() &&
-         a.actor_persisted() == b.actor_persisted();
+         a.actor_persisted() == b.actor_persisted() && a.collected_total() == b.collected_total() &&
+         a.actor_collected() == b.actor_collected();
 }
 
 // Distinct for every start of a replay service (clock and process), never 0.
@@ -277,6 +278,7 @@ void ReplayService::PublishStats() {
   values["size"] = static_cast<double>(core_.table().size());
   values["capacity"] = static_cast<double>(core_.table().capacity());
   values["inserted_total"] = static_cast<double>(limiter.inserted_total());
+  values["collected_total"] = static_cast<double>(limiter.collected_total());
   values["rows_inserted"] = static_cast<double>(core_.table().cursor().rows_inserted);
   values["served"] = static_cast<double>(limiter.served());
   values["pending_requests"] = static_cast<double>(core_.pending_requests());

@@ -193,6 +193,7 @@ snapshot::Header MakeHeader(const ReplayCore& core, uint64_t sequence) {
   header.set_served(limiter.served);
   for (uint64_t steps : limiter.actor_inserted) header.add_actor_inserted(steps);
   for (uint64_t steps : limiter.actor_credit) header.add_actor_credit(steps);
+  for (uint64_t steps : limiter.actor_collected) header.add_actor_collected(steps);
   header.set_learner_waits(limiter.learner_waits);
   header.set_actor_waits(limiter.actor_waits);
   const ReplayCounters& counters = state.counters;
@@ -340,6 +341,8 @@ ReplayCore LoadSnapshot(const fs::path& snapshot, const config::RunConfig& confi
   state.limiter.actor_inserted.assign(header.actor_inserted().begin(),
                                       header.actor_inserted().end());
   state.limiter.actor_credit.assign(header.actor_credit().begin(), header.actor_credit().end());
+  state.limiter.actor_collected.assign(header.actor_collected().begin(),
+                                       header.actor_collected().end());
   state.limiter.learner_waits = header.learner_waits();
   state.limiter.actor_waits = header.actor_waits();
   state.counters.accepted_batches = header.accepted_batches();

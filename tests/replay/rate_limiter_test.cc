@@ -362,6 +362,53 @@ TEST(RateLimiterTest, RestoreRefusesStateThatDoesNotFit) {
   EXPECT_THROW(limiter.Restore(state), std::invalid_argument);
 }
 
+// Blame windows: an actor reports more steps collected than it sent transitions; the
+// collected steps pace requests and credit.
+TEST(RateLimiterTest, ServesAndGrantsOnCollectedStepsWhileTransitionsAreHeldBack) {
+  RateLimiter limiter(Options(/*learning_starts=*/10, /*updates_per_step=*/1.0,
+                              /*max_step_lead=*/1, /*total_steps=*/100, /*num_actors=*/1));
+  EXPECT_EQ(limiter.actor_credit(0), 11u);
+  limiter.RecordInsert(0, /*steps=*/1);  // one transition left the window ...
+  limiter.RecordCollected(0, /*actor_steps=*/11);  // ... after 11 steps
+  EXPECT_EQ(limiter.inserted_total(), 1u);
+  EXPECT_EQ(limiter.collected_total(), 11u);
+  EXPECT_EQ(limiter.actor_collected(0), 11u);
+  EXPECT_TRUE(limiter.CanServe(1));
+  EXPECT_FALSE(limiter.CanServe(2));
+  EXPECT_EQ(limiter.actor_waits(), 1u);
+  limiter.RecordServe();
+  EXPECT_EQ(limiter.actor_credit(0), 12u);
+  // A report of fewer steps (a batch sent again) changes nothing.
+  limiter.RecordCollected(0, /*actor_steps=*/5);
+  EXPECT_EQ(limiter.collected_total(), 11u);
+  // A step reported without a transition is enough for the next request.
+  limiter.RecordCollected(0, /*actor_steps=*/12);
+  EXPECT_TRUE(limiter.CanServe(2));
+  EXPECT_DOUBLE_EQ(limiter.MeasuredRatio(), 0.5);
+}
+
+TEST(RateLimiterTest, RestoreTakesCollectedStepsOrTheInsertedOnesAndRefusesFewer) {
+  const RateLimiterOptions options = Options(/*learning_starts=*/0, /*updates_per_step=*/1.0,
+                                             /*max_step_lead=*/8, /*total_steps=*/100,
+                                             /*num_actors=*/1);
+  RateLimiter::State state;
+  state.inserted_total = 3;
+  state.actor_inserted = {3};
+  state.actor_credit = {8};
+  RateLimiter old_snapshot(options);
+  old_snapshot.Restore(state);  // no collected steps: a snapshot from before they counted
+  EXPECT_EQ(old_snapshot.collected_total(), 3u);
+  state.actor_collected = {6};
+  RateLimiter restored(options);
+  restored.Restore(state);
+  EXPECT_EQ(restored.collected_total(), 6u);
+  EXPECT_TRUE(restored.CanServe(6));
+  state.actor_collected = {2};
+  EXPECT_THROW(restored.Restore(state), std::invalid_argument);
+  state.actor_collected = {9};
+  EXPECT_THROW(restored.Restore(state), std::invalid_argument);  // past its credit
+}
+
 TEST(RateLimiterTest, RefusesUnusableOptions) {
   const double nan = std::numeric_limits<double>::quiet_NaN();
   EXPECT_THROW(RateLimiter(Options(0, /*updates_per_step=*/0.0, 1, 10, 1)), std::invalid_argument);

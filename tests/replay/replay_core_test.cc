@@ -128,6 +128,46 @@ TEST(ReplayCoreTest, AcceptsTransitionsAnActorHeldBackAndSendsLater) {
   EXPECT_EQ(core.CreditFor(0).actor_inserted(), 6u);
 }
 
+// The newest transitions of a running episode wait in the actor's blame window: the
+// request is served on the steps reported and sampled from the rows stored.
+TEST(ReplayCoreTest, ServesOnReportedStepsFromTheStoredRowsOnly) {
+  ReplayCore core(MakeConfig(/*capacity=*/100, /*learning_starts=*/5));
+  msg::TransitionBatch left = MakeBatch(/*actor=*/0, /*first_step=*/1, /*count=*/2);
+  left.set_actor_steps(6);  // steps 3..6 held back
+  ASSERT_EQ(core.AddRequest(Request(1, /*batch_size=*/64)), std::nullopt);
+  ASSERT_EQ(core.Admit(left).admission, Admission::kInserted);
+  msg::SampleBatch batch;
+  ASSERT_TRUE(core.ServeNext(&batch));
+  EXPECT_EQ(batch.env_steps(), 6u);
+  for (float reward : batch.reward()) EXPECT_TRUE(reward == 1.0f || reward == 2.0f) << reward;
+  EXPECT_EQ(core.CreditFor(0).collected_total(), 6u);
+  EXPECT_EQ(core.CreditFor(0).actor_collected(), 6u);
+  EXPECT_EQ(core.CreditFor(0).inserted_total(), 2u);
+  EXPECT_EQ(core.CreditFor(0).max_actor_steps(), 7u);
+  // A report without transitions (nothing left the window at step 7) paces request 2.
+  msg::TransitionBatch report = MakeBatch(/*actor=*/0, /*first_step=*/3, /*count=*/0);
+  report.set_actor_steps(7);
+  report.set_sent_before(2);
+  ASSERT_EQ(core.AddRequest(Request(2)), std::nullopt);
+  EXPECT_FALSE(core.ServeNext(&batch));
+  ASSERT_EQ(core.Admit(report).admission, Admission::kInserted);
+  ASSERT_TRUE(core.ServeNext(&batch));
+  EXPECT_EQ(batch.env_steps(), 7u);
+  EXPECT_EQ(core.table().size(), 2u);
+}
+
+TEST(ReplayCoreTest, RejectsAReportOfStepsPastTotalSteps) {
+  ReplayCore core(MakeConfig(/*capacity=*/100, /*learning_starts=*/0, /*updates_per_step=*/1.0,
+                             /*max_step_lead=*/1, /*total_steps=*/5));
+  msg::TransitionBatch claims = MakeBatch(/*actor=*/0, /*first_step=*/1, /*count=*/1);
+  claims.set_actor_steps(6);
+  const AdmitResult result = core.Admit(claims);
+  EXPECT_EQ(result.admission, Admission::kRejected);
+  EXPECT_THAT(result.reason, HasSubstr("reports 6 steps"));
+  EXPECT_EQ(core.table().size(), 0u);
+  EXPECT_EQ(core.limiter().collected_total(), 0u);
+}
+
 TEST(ReplayCoreTest, RejectsABatchThatWouldPassTotalSteps) {
   ReplayCore core(MakeConfig(/*capacity=*/100, /*learning_starts=*/0, /*updates_per_step=*/1.0,
                              /*max_step_lead=*/1, /*total_steps=*/5));

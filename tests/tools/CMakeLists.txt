@@ -16,5 +16,13 @@ add_dependencies(study_command_test unthrottle unthrottle-actor unthrottle-repla
                  unthrottle-learner unthrottle-evaluator)
 gtest_discover_tests(study_command_test PROPERTIES TIMEOUT 600)
 
+# The driving study end to end (the `unthrottle` executable beside the test) and a lockstep
+# "drive" run through the launcher.
+add_executable(drive_study_test drive_study_test.cc)
+target_link_libraries(drive_study_test PRIVATE unthrottle_study unthrottle_deploy GTest::gtest_main)
+add_dependencies(drive_study_test unthrottle unthrottle-actor unthrottle-replay
+                 unthrottle-learner unthrottle-evaluator)
+gtest_discover_tests(drive_study_test PROPERTIES TIMEOUT 600)
+
 # The monitor (tools/monitor) against real runs.
 include(${CMAKE_CURRENT_SOURCE_DIR}/monitor_tests.cmake)

@@ -10,12 +10,13 @@
 namespace unthrottle::tools {
 namespace {
 
-const std::vector<std::string> kBenchmarks = {"transport", "update", "e2e", "pendulum"};
+const std::vector<std::string> kBenchmarks = {"transport", "update", "e2e", "pendulum",
+                                              "drive-study"};
 
 }  // namespace
 
 void AddBenchOptions(CLI::App& command, BenchOptions& options) {
-  command.add_option("name", options.name, "transport | update | e2e | pendulum")
+  command.add_option("name", options.name, "transport | update | e2e | pendulum | drive-study")
       ->required()
       ->check(CLI::IsMember(kBenchmarks));
   command.add_option("args", options.args, "arguments passed to the benchmark (after --)");

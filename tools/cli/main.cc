@@ -12,6 +12,7 @@
 #include "common/run_config.h"
 #include "deploy/launcher.h"
 #include "tools/cli/bench_command.h"
+#include "tools/cli/drive_study_command.h"
 #include "tools/cli/monitor_command.h"
 #include "tools/cli/study_command.h"
 #include "tools/study/calibration.h"
@@ -110,6 +111,13 @@ int main(int argc, char** argv) {
   unthrottle::tools::StudyOptions study_options;
   auto* study = app.add_subcommand("study", "run a published study and write its report");
   unthrottle::tools::AddStudyOptions(*study, study_options);
+  unthrottle::tools::DriveWarmOptions drive_warm_options;
+  auto* drive_warm = study->add_subcommand(
+      "drive-warm", "the driving study's warm checkpoint (run again to continue it)");
+  unthrottle::tools::AddDriveWarmOptions(*drive_warm, drive_warm_options);
+  unthrottle::tools::DriveStudyOptions drive_options;
+  auto* drive = study->add_subcommand("drive", "the driving study's fine-tuning arms and report");
+  unthrottle::tools::AddDriveStudyOptions(*drive, drive_options);
 
   auto* calibrate = app.add_subcommand("calibrate", "print the toy's reference calibration table");
 
@@ -130,6 +138,8 @@ int main(int argc, char** argv) {
   InstallInterruptHandler();
   try {
     if (*run) return RunCommand(config_path, overrides, run_dir, resume_dir);
+    if (*drive_warm) return unthrottle::tools::RunDriveWarmCommand(drive_warm_options, g_interrupt);
+    if (*drive) return unthrottle::tools::RunDriveStudyCommand(drive_options, g_interrupt);
     if (*study) return unthrottle::tools::RunStudyCommand(study_options, g_interrupt);
     if (*calibrate) return unthrottle::study::RunCalibrate(std::cout);
     if (*report) return unthrottle::study::RunReport(report_dir, std::cout);

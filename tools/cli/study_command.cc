@@ -16,7 +16,6 @@
 #include "tools/study/study_spec.h"
 
 namespace unthrottle::tools {
-namespace {
 
 std::string DefaultStudyDir(const std::string& name) {
   const std::time_t now = std::time(nullptr);
@@ -27,7 +26,30 @@ std::string DefaultStudyDir(const std::string& name) {
   return "studies/" + name + "-" + stamp;
 }
 
-}  // namespace
+std::vector<deploy::SweepResult> RunStudySweep(const std::vector<deploy::SweepRun>& runs, int jobs,
+                                               const std::atomic<bool>& interrupt,
+                                               double& wall_s) {
+  deploy::SweepOptions sweep;
+  sweep.jobs = jobs;
+  sweep.progress = &std::cout;
+  sweep.interrupt = &interrupt;
+  const auto started = std::chrono::steady_clock::now();
+  std::vector<deploy::SweepResult> results = deploy::RunSweep(runs, sweep);
+  wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+  return results;
+}
+
+std::string FormatSweepTiming(const std::vector<deploy::SweepResult>& results, double wall_s,
+                              int jobs) {
+  std::ostringstream timing;
+  timing << "\nwall time of the study: " << std::fixed << std::setprecision(1) << wall_s << " s on "
+         << jobs << " parallel runs\n";
+  for (const auto& result : results)
+    timing << "  " << std::left << std::setw(28) << result.run.label << std::right << std::setw(8)
+           << std::setprecision(0) << result.run.config.total_steps() / std::max(1e-9, result.outcome.wall_s)
+           << " steps/s  (" << std::setprecision(1) << result.outcome.wall_s << " s)\n";
+  return timing.str();
+}
 
 config::RunConfig ToyRunConfig(const std::string& arm, uint64_t seed, int64_t steps,
                                int64_t eval_every, const std::vector<std::string>& overrides) {
@@ -77,10 +99,15 @@ void AddStudyOptions(CLI::App& command, StudyOptions& options) {
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
   command.add_flag("--quick", options.quick, "first look: 3 seeds, 12,000 steps, evaluation every 1,500");
-  command.add_option("--jobs", options.jobs, "runs in parallel (default: number of cores)");
   command.add_option("--out", options.out, "study folder (default: studies/<name>-<date>)");
-  command.add_option("--set", options.overrides, "override a run field, e.g. sac.backend=\"eigen\"");
-  command.add_flag("--verbose", options.verbose, "print the roles' logs (default: warnings only)");
+  AddSweepOptions(command, options.jobs, options.overrides, options.verbose);
+}
+
+void AddSweepOptions(CLI::App& command, int& jobs, std::vector<std::string>& overrides,
+                     bool& verbose) {
+  command.add_option("--jobs", jobs, "runs in parallel (default: number of cores)");
+  command.add_option("--set", overrides, "override a field of every run, e.g. sac.backend=\"torch\"");
+  command.add_flag("--verbose", verbose, "print the roles' logs (default: warnings only)");
 }
 
 int RunStudyCommand(StudyOptions options, const std::atomic<bool>& interrupt) {
@@ -120,13 +147,9 @@ int RunStudyCommand(StudyOptions options, const std::atomic<bool>& interrupt) {
             << options.eval_every << "), " << options.jobs << " at a time, in " << study_dir.string()
             << std::endl;
 
-  deploy::SweepOptions sweep;
-  sweep.jobs = options.jobs;
-  sweep.progress = &std::cout;
-  sweep.interrupt = &interrupt;
-  const auto started = std::chrono::steady_clock::now();
-  const std::vector<deploy::SweepResult> results = deploy::RunSweep(runs, sweep);
-  const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+  double wall_s = 0;
+  const std::vector<deploy::SweepResult> results =
+      RunStudySweep(runs, options.jobs, interrupt, wall_s);
 
   std::vector<study::CurvePoint> points;
   bool complete = true;
@@ -147,15 +170,9 @@ int RunStudyCommand(StudyOptions options, const std::atomic<bool>& interrupt) {
   study::WriteCurves(study_dir / study::kCurvesFile, points);
   const int status = study::RunReport(study_dir.string(), std::cout);
 
-  std::ostringstream timing;
-  timing << "\nwall time of the study: " << std::fixed << std::setprecision(1) << wall_s << " s on "
-         << options.jobs << " parallel runs\n";
-  for (const auto& result : results)
-    timing << "  " << std::left << std::setw(22) << result.run.label << std::right << std::setw(8)
-           << std::setprecision(0) << result.run.config.total_steps() / std::max(1e-9, result.outcome.wall_s)
-           << " steps/s  (" << std::setprecision(1) << result.outcome.wall_s << " s)\n";
-  std::cout << timing.str();
-  std::ofstream(study_dir / "timing.txt") << timing.str();
+  const std::string timing = FormatSweepTiming(results, wall_s, options.jobs);
+  std::cout << timing;
+  std::ofstream(study_dir / "timing.txt") << timing;
   return status;
 }
 

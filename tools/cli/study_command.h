@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "deploy/sweep.h"
 #include "unthrottle/config.pb.h"
 
 namespace unthrottle::tools {
@@ -28,7 +29,24 @@ struct StudyOptions {
 };
 
 void AddStudyOptions(CLI::App& command, StudyOptions& options);
+
+// The options every study shares: --jobs (runs in parallel), --set (an override of every
+// run) and --verbose (the roles' logs).
+void AddSweepOptions(CLI::App& command, int& jobs, std::vector<std::string>& overrides,
+                     bool& verbose);
 int RunStudyCommand(StudyOptions options, const std::atomic<bool>& interrupt);
+
+// "studies/<name>-<yyyymmdd-hhmmss>", the default folder of a study.
+std::string DefaultStudyDir(const std::string& name);
+
+// Runs a study's runs `jobs` at a time, progress on stdout; `wall_s` gets the wall time.
+std::vector<deploy::SweepResult> RunStudySweep(const std::vector<deploy::SweepRun>& runs, int jobs,
+                                               const std::atomic<bool>& interrupt,
+                                               double& wall_s);
+
+// The timing of a study's runs: the study's wall time, then steps/s and seconds of each run.
+std::string FormatSweepTiming(const std::vector<deploy::SweepResult>& results, double wall_s,
+                              int jobs);
 
 // The configuration of one toy run: TOY.md's protocol for `arm` ("baseline", "gated",
 // "ungated") and `seed`, then the overrides.

@@ -43,6 +43,17 @@ def band(axis, points, mean_col, se_col, label, color):
                       [m + s for m, s in zip(mean, se)], color=color, alpha=0.2, linewidth=0)
 
 
+def save_figure(figure, title, path, dpi):
+    """Titles and lays out `figure` and writes it to `path` as PNG."""
+    if title:
+        figure.suptitle(title)
+    figure.tight_layout()
+    # Written beside the target and renamed, so a failed run never leaves half a PNG.
+    temporary = path + ".tmp"
+    figure.savefig(temporary, dpi=dpi, format="png")
+    os.replace(temporary, path)
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--series", required=True)
@@ -75,13 +86,7 @@ def main():
     saturation.legend(loc="best")
     for axis in (returns, saturation):
         axis.grid(alpha=0.3)
-    if args.title:
-        figure.suptitle(args.title)
-    figure.tight_layout()
-    # Written beside the target and renamed, so a failed run never leaves half a PNG.
-    temporary = args.out + ".tmp"
-    figure.savefig(temporary, dpi=110, format="png")
-    os.replace(temporary, args.out)
+    save_figure(figure, args.title, args.out, dpi=110)
 
 
 if __name__ == "__main__":

@@ -38,8 +38,8 @@ Outcome Spawn(const std::vector<std::string>& args) {
 
 }  // namespace
 
-std::string DrawStudyFigure(const FigureRequest& request) {
-  const std::filesystem::path script = UNTHROTTLE_PLOT_SCRIPT;
+std::string RunFigureScript(const std::string& name, const std::vector<std::string>& args) {
+  const std::filesystem::path script = std::filesystem::path(UNTHROTTLE_FIGURES_DIR) / name;
   if (!std::filesystem::exists(script)) {
     return "the plot script " + script.string() + " is missing";
   }
@@ -51,11 +51,9 @@ std::string DrawStudyFigure(const FigureRequest& request) {
   }
   std::string tried;
   for (const std::string& python : interpreters) {
-    const Outcome outcome =
-        Spawn({python, script.string(), "--series", request.series_csv.string(), "--out",
-               request.output_png.string(), "--baseline", request.baseline_arm, "--arm",
-               request.bypass_arm, "--reference", fmt::format("{}", request.reference_return),
-               "--title", request.title});
+    std::vector<std::string> command = {python, script.string()};
+    command.insert(command.end(), args.begin(), args.end());
+    const Outcome outcome = Spawn(command);
     if (outcome.started && outcome.exit_status == 0) return "";
     if (!tried.empty()) tried += "; ";
     if (!outcome.started || outcome.exit_status == 127) {
@@ -64,12 +62,20 @@ std::string DrawStudyFigure(const FigureRequest& request) {
       tried += python + ": no matplotlib";
     } else {
       // The script ran and failed on its own terms; another interpreter would too.
-      return fmt::format("{} {} failed (exit status {}) drawing {}", python, script.string(),
-                         outcome.exit_status, request.output_png.string());
+      return fmt::format("{} {} failed (exit status {})", python, script.string(),
+                         outcome.exit_status);
     }
   }
   return "no Python with matplotlib (" + tried +
          "); install python3-matplotlib or set UNTHROTTLE_PYTHON";
+}
+
+std::string DrawStudyFigure(const FigureRequest& request) {
+  return RunFigureScript(
+      "plot_study.py",
+      {"--series", request.series_csv.string(), "--out", request.output_png.string(),
+       "--baseline", request.baseline_arm, "--arm", request.bypass_arm, "--reference",
+       fmt::format("{}", request.reference_return), "--title", request.title});
 }
 
 }  // namespace unthrottle::study

@@ -5,6 +5,7 @@
 
 #include <filesystem>
 #include <string>
+#include <vector>
 
 namespace unthrottle::study {
 
@@ -17,10 +18,14 @@ struct FigureRequest {
   std::string title;
 };
 
-// Runs the plot script with the first Python interpreter that has matplotlib: the one named
-// by $UNTHROTTLE_PYTHON if set, else `python3` on the PATH, then /usr/bin/python3 (Debian's
-// python3-matplotlib installs there). Returns an empty string once the PNG is written, else
-// why it is not (no interpreter, no matplotlib, script missing or failing), in words.
+// Runs tools/figures/<script> with `args` under the first Python interpreter that has
+// matplotlib: the one named by $UNTHROTTLE_PYTHON if set, else `python3` on the PATH, then
+// /usr/bin/python3 (Debian's python3-matplotlib installs there). The scripts exit with
+// status 3 when matplotlib is missing. Returns an empty string once the script succeeded,
+// else why not (no interpreter, no matplotlib, script missing or failing), in words.
+std::string RunFigureScript(const std::string& script, const std::vector<std::string>& args);
+
+// plot_study.py for `request`; returns as RunFigureScript.
 std::string DrawStudyFigure(const FigureRequest& request);
 
 }  // namespace unthrottle::study

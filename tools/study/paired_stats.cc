@@ -14,6 +14,18 @@ constexpr double kRoundingSpread = 1e-12;
 
 }  // namespace
 
+std::pair<double, double> MeanAndStandardError(const std::vector<double>& values) {
+  if (values.empty()) return {0.0, 0.0};
+  double sum = 0;
+  for (double v : values) sum += v;
+  const double n = static_cast<double>(values.size());
+  const double mean = sum / n;
+  if (values.size() < 2) return {mean, 0.0};
+  double squares = 0;
+  for (double v : values) squares += (v - mean) * (v - mean);
+  return {mean, std::sqrt(squares / (n - 1)) / std::sqrt(n)};
+}
+
 std::string_view VerdictText(Verdict verdict) {
   switch (verdict) {
     case Verdict::kNoEffect:

@@ -3,6 +3,7 @@
 // a one-sample t statistic on the differences, and a verdict.
 
 #include <string_view>
+#include <utility>
 #include <vector>
 
 namespace unthrottle::study {
@@ -40,6 +41,10 @@ struct PairedComparison {
   double t = 0;
   Verdict verdict = Verdict::kNoEffect;  // an effect when |t| > kVerdictT
 };
+
+// Mean and standard error of the mean (sample standard deviation / sqrt(n)) of `values`;
+// the error is 0 for fewer than two values, both are 0 for none.
+std::pair<double, double> MeanAndStandardError(const std::vector<double>& values);
 
 // baseline[k] and bypass[k] are seed k of each arm. Throws std::invalid_argument when the
 // sizes differ or there are no pairs.

@@ -10,6 +10,7 @@
 #include <stdexcept>
 
 #include "tools/study/calibration.h"
+#include "tools/study/drive_report.h"
 #include "tools/study/figures.h"
 #include "tools/study/paired_stats.h"
 #include "tools/study/run_metrics.h"
@@ -237,7 +238,7 @@ StudyReportFiles WriteStudyReport(const std::filesystem::path& study_dir) {
 
 int RunReport(const std::string& dir, std::ostream& out) {
   try {
-    const StudyReportFiles files = WriteStudyReport(dir);
+    const StudyReportFiles files = IsDriveStudy(dir) ? WriteDriveReport(dir) : WriteStudyReport(dir);
     out << files.text << "\nwrote " << files.report.string() << "\nwrote " << files.series.string()
         << "\n";
     for (const auto& figure : files.figures) out << "wrote " << figure.string() << "\n";

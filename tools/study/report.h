@@ -28,7 +28,8 @@ struct StudyReportFiles {
   std::string text;                            // what report.txt holds
   std::filesystem::path report;                // <dir>/report.txt
   std::filesystem::path series;                // <dir>/series.csv, the figures' data
-  std::vector<std::filesystem::path> figures;  // <dir>/figure_<arm>.png, one per study drawn
+                                               // (a driving study: last_evaluations.csv)
+  std::vector<std::filesystem::path> figures;  // <dir>/figure_<arm or setting>.png
   std::string figures_error;                   // why figures are missing; empty when none is
 };
 
@@ -39,7 +40,8 @@ struct StudyReportFiles {
 // regardless.
 StudyReportFiles WriteStudyReport(const std::filesystem::path& study_dir);
 
-// `unthrottle report DIR`: writes the report, prints it and what was written to `out`.
+// `unthrottle report DIR`: writes the report (a driving study's when the folder holds one:
+// drive_report.h), prints it and what was written to `out`.
 // Returns 0, or 1 after printing why when the report or a figure could not be made.
 int RunReport(const std::string& dir, std::ostream& out);
 

@@ -2,29 +2,13 @@
 
 #include <fmt/format.h>
 
-#include <cmath>
 #include <map>
 #include <utility>
 
+#include "tools/study/paired_stats.h"
 #include "tools/study/text_file.h"
 
 namespace unthrottle::study {
-namespace {
-
-// Mean and standard error of the mean.
-std::pair<double, double> MeanAndError(const std::vector<double>& values) {
-  double sum = 0;
-  for (double v : values) sum += v;
-  const double n = static_cast<double>(values.size());
-  const double mean = sum / n;
-  if (values.size() < 2) return {mean, 0.0};
-  double squares = 0;
-  for (double v : values) squares += (v - mean) * (v - mean);
-  return {mean, std::sqrt(squares / (n - 1)) / std::sqrt(n)};
-}
-
-}  // namespace
-
 std::vector<SeriesPoint> ComputeSeries(const std::vector<RunCurve>& runs) {
   struct Values {
     std::vector<double> returns, sat_fracs;
@@ -43,8 +27,8 @@ std::vector<SeriesPoint> ComputeSeries(const std::vector<RunCurve>& runs) {
     point.arm = key.first;
     point.step = key.second;
     point.seeds = static_cast<int>(values.returns.size());
-    std::tie(point.return_mean, point.return_se) = MeanAndError(values.returns);
-    std::tie(point.sat_frac_mean, point.sat_frac_se) = MeanAndError(values.sat_fracs);
+    std::tie(point.return_mean, point.return_se) = MeanAndStandardError(values.returns);
+    std::tie(point.sat_frac_mean, point.sat_frac_se) = MeanAndStandardError(values.sat_fracs);
     series.push_back(point);
   }
   return series;

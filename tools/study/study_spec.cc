@@ -1,55 +1,22 @@
 #include "tools/study/study_spec.h"
 
-#include <google/protobuf/io/tokenizer.h>
-#include <google/protobuf/text_format.h>
-
 #include <algorithm>
 #include <cmath>
-#include <fstream>
-#include <optional>
 #include <set>
-#include <sstream>
 #include <stdexcept>
 
-#include "tools/study/text_file.h"
+#include "tools/study/text_proto.h"
 
 namespace unthrottle::study {
-namespace {
-
-class FirstError : public google::protobuf::io::ErrorCollector {
- public:
-  // Lines and columns from the tokenizer are zero-based.
-  void AddError(int line, int column, const std::string& message) override {
-    if (!error_)
-      error_ = std::to_string(line + 1) + ":" + std::to_string(column + 1) + ": " + message;
-  }
-  const std::optional<std::string>& error() const { return error_; }
-
- private:
-  std::optional<std::string> error_;
-};
-
-}  // namespace
 
 StudySpec LoadStudySpec(const std::filesystem::path& path) {
-  std::ifstream in(path);
-  if (!in) throw std::runtime_error(path.string() + ": cannot open the study description");
-  std::stringstream text;
-  text << in.rdbuf();
   StudySpec spec;
-  FirstError errors;
-  google::protobuf::TextFormat::Parser parser;
-  parser.RecordErrorsTo(&errors);
-  if (!parser.ParseFromString(text.str(), &spec)) {
-    throw std::runtime_error(path.string() + ":" + errors.error().value_or("does not parse"));
-  }
+  ReadTextProto(path, "the study description", &spec);
   return spec;
 }
 
 void SaveStudySpec(const std::filesystem::path& path, const StudySpec& spec) {
-  std::string text;
-  google::protobuf::TextFormat::PrintToString(spec, &text);
-  WriteTextFile(path, text);
+  WriteTextProto(path, spec);
 }
 
 StudyPlan PlanStudy(const StudySpec& spec, const std::vector<CurvePoint>& curves,

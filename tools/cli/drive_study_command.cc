@@ -1,0 +1,347 @@
+#include "tools/cli/drive_study_command.h"
+
+#include <spdlog/spdlog.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <functional>
+#include <iomanip>
+#include <iostream>
+#include <memory>
+#include <sstream>
+
+#include "common/run_config.h"
+#include "deploy/curve_file.h"
+#include "deploy/launcher.h"
+#include "deploy/run_folder.h"
+#include "deploy/sweep.h"
+#include "learner/checkpoint_file.h"
+#include "learner/learner_service.h"
+#include "tools/cli/study_command.h"
+#include "tools/study/drive_curves.h"
+#include "tools/study/drive_report.h"
+#include "tools/study/report.h"
+#include "tools/study/text_file.h"
+#include "tools/study/text_proto.h"
+#include "tools/study/training_stats.h"
+
+namespace unthrottle::tools {
+namespace {
+
+constexpr double kProgressEvery_s = 30;
+
+// The final evaluation on a run's curve, or nullopt when the run has not finished.
+std::optional<msg::EvalResult> FinalEvaluation(const std::filesystem::path& run_dir) {
+  const deploy::Curve curve = deploy::ReadCurve(run_dir / "curve.csv");
+  for (auto row = curve.rows.rbegin(); row != curve.rows.rend(); ++row)
+    if (row->final()) return *row;
+  return std::nullopt;
+}
+
+// Whether `run_dir` holds a run that `unthrottle run --resume` can continue; says why not
+// when it holds one that cannot be.
+bool Resumable(const std::filesystem::path& run_dir) {
+  if (!std::filesystem::exists(run_dir / "config.txtpb")) return false;
+  try {
+    deploy::LoadRunForResume(run_dir);
+    return true;
+  } catch (const std::exception& error) {
+    std::cout << "drive-warm: the run in " << run_dir.string() << " has nothing to continue from ("
+              << error.what() << "); starting it afresh" << std::endl;
+    return false;
+  }
+}
+
+// One line about every kProgressEvery_s seconds: a warm run takes hours.
+std::function<void(const deploy::RunProgress&)> ProgressPrinter() {
+  auto last = std::make_shared<double>(-kProgressEvery_s);
+  return [last](const deploy::RunProgress& progress) {
+    if (progress.elapsed_s - *last < kProgressEvery_s) return;
+    *last = progress.elapsed_s;
+    std::cout << "drive-warm: " << progress.env_steps << "/" << progress.total_steps << " steps, "
+              << std::fixed << std::setprecision(0) << progress.steps_per_s << " steps/s";
+    if (progress.last_eval) {
+      const auto& metrics = progress.last_eval->metrics();
+      std::cout << ", held-out success " << std::setprecision(3)
+                << (metrics.count("success_rate") ? metrics.at("success_rate") : NAN) << " at "
+                << progress.last_eval->env_step();
+    }
+    std::cout << std::endl;
+  };
+}
+
+study::WarmCheckpoint SummarizeWarmRun(const std::filesystem::path& warm_dir) {
+  const std::filesystem::path run_dir = warm_dir / kWarmRunFolder;
+  const config::RunConfig config = LoadRunConfig((run_dir / "config.txtpb").string());
+  const std::optional<msg::EvalResult> final_eval = FinalEvaluation(run_dir);
+  if (!final_eval)
+    throw std::runtime_error(run_dir.string() + "/curve.csv has no final evaluation");
+  const std::optional<std::filesystem::path> newest = learner::NewestCheckpoint(run_dir);
+  if (!newest) throw std::runtime_error(run_dir.string() + "/checkpoints holds no checkpoint");
+  const ckpt::Checkpoint checkpoint = learner::ReadCheckpointFile(*newest);
+  const std::filesystem::path copy = std::filesystem::absolute(warm_dir / kWarmCheckpointFile);
+  std::filesystem::copy_file(*newest, copy, std::filesystem::copy_options::overwrite_existing);
+
+  study::WarmCheckpoint warm;
+  warm.set_path(copy.string());
+  warm.set_log_alpha(checkpoint.log_alpha());
+  warm.set_env_steps(static_cast<int64_t>(checkpoint.env_steps()));
+  warm.set_traffic_density(config.env().drive().traffic_density());
+  warm.set_eval_episodes(static_cast<int32_t>(config.env().drive().eval_num_scenarios()));
+  for (const auto& [name, value] : final_eval->metrics()) (*warm.mutable_held_out())[name] = value;
+  for (int size : HiddenSizes(config.sac())) warm.add_hidden(size);
+  study::WriteTextProto(warm_dir / kWarmSummaryFile, warm);
+  return warm;
+}
+
+std::string DescribeWarm(const study::WarmCheckpoint& warm) {
+  std::ostringstream text;
+  text << "warm checkpoint " << warm.path() << ": " << warm.env_steps()
+       << " environment steps, alpha " << std::exp(warm.log_alpha()) << "\nheld out (density "
+       << warm.traffic_density() << ", " << warm.eval_episodes() << " episodes):";
+  for (int m = 0; m < study::kDriveOutcomeMetrics; ++m) {
+    const auto found = warm.held_out().find(study::kDriveMetrics[m]);
+    if (found != warm.held_out().end())
+      text << " " << study::kDriveMetrics[m] << " " << found->second;
+  }
+  return text.str() + "\n";
+}
+
+}  // namespace
+
+std::filesystem::path DefaultWarmConfig() {
+  return std::filesystem::path(UNTHROTTLE_STUDY_CONFIG_DIR) / "drive_warm.txtpb";
+}
+
+std::filesystem::path DefaultFinetuneConfig() {
+  return std::filesystem::path(UNTHROTTLE_STUDY_CONFIG_DIR) / "drive_finetune.txtpb";
+}
+
+void AddDriveWarmOptions(CLI::App& command, DriveWarmOptions& options) {
+  command.add_option("--out", options.out, "the warm stage's folder; run again to continue")
+      ->capture_default_str();
+  command.add_option("--config", options.config,
+                     "run configuration (default: " + DefaultWarmConfig().string() + ")");
+  command.add_option("--steps", options.steps, "environment steps (default: the config's)")
+      ->check(CLI::PositiveNumber);
+  command.add_option("--actors", options.actors, "free-running actors (default: the config's)")
+      ->check(CLI::PositiveNumber);
+  command.add_option("--set", options.overrides,
+                     "override a run field, e.g. sac.backend=\"torch\"");
+  command.add_flag("--verbose", options.verbose, "print the roles' logs (default: warnings only)");
+}
+
+void AddDriveStudyOptions(CLI::App& command, DriveStudyOptions& options) {
+  command.add_option("--warm", options.warm, "the folder of `unthrottle study drive-warm`")
+      ->capture_default_str();
+  command.add_option("--out", options.out, "study folder (default: studies/drive-<date>)");
+  command.add_option(
+      "--config", options.config,
+      "the arms' base configuration (default: " + DefaultFinetuneConfig().string() + ")");
+  command.add_option("--settings", options.settings, "settings d<density>-<auto|off|frozen>")
+      ->delimiter(',')
+      ->capture_default_str();
+  command.add_option("--seeds", options.seeds, "paired seeds")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  command.add_option("--first-seed", options.first_seed, "first seed")->capture_default_str();
+  command.add_option("--steps", options.steps, "environment steps per arm (default: the config's)")
+      ->check(CLI::PositiveNumber);
+  command
+      .add_option("--eval-every", options.eval_every, "evaluation interval (default: the config's)")
+      ->check(CLI::PositiveNumber);
+  command.add_option("--eval-episodes", options.eval_episodes, "evaluation episodes")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  command
+      .add_option("--frozen-eval-episodes", options.frozen_eval_episodes,
+                  "evaluation episodes of the frozen settings")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  command.add_option("--last", options.last_evaluations, "evaluations the report's means take")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  AddSweepOptions(command, options.jobs, options.overrides, options.verbose);
+}
+
+study::DriveSetting ParseDriveSetting(const std::string& name, int episodes, int frozen_episodes) {
+  const size_t dash = name.find('-');
+  const std::string entropy = dash == std::string::npos ? "" : name.substr(dash + 1);
+  double density = -1;
+  if (name.size() > 1 && name[0] == 'd' && dash != std::string::npos) {
+    std::istringstream in(name.substr(1, dash - 1));
+    in >> density;
+    if (!in.eof() || in.fail()) density = -1;
+  }
+  if (density < 0 || (entropy != "auto" && entropy != "off" && entropy != "frozen"))
+    throw ConfigError("study drive: setting \"" + name +
+                      "\" is not d<traffic density>-<auto|off|frozen>, e.g. d0.3-frozen");
+  study::DriveSetting setting;
+  setting.set_name(name);
+  setting.set_traffic_density(density);
+  setting.set_entropy(entropy);
+  setting.set_eval_episodes(entropy == "frozen" ? frozen_episodes : episodes);
+  return setting;
+}
+
+config::RunConfig DriveArmConfig(const config::RunConfig& base, const study::DriveSetting& setting,
+                                 const std::string& arm, uint64_t seed,
+                                 const std::filesystem::path& warm_checkpoint,
+                                 const std::vector<std::string>& overrides) {
+  config::RunConfig config = base;
+  config.set_seed(seed);
+  config.clear_run_id();
+  auto& drive = *config.mutable_env()->mutable_drive();
+  drive.set_traffic_density(setting.traffic_density());
+  drive.set_eval_num_scenarios(setting.eval_episodes());
+  auto& sac = *config.mutable_sac();
+  sac.set_warm_start(warm_checkpoint.string());
+  sac.set_entropy(setting.entropy() == "off"      ? config::ENTROPY_OFF
+                  : setting.entropy() == "frozen" ? config::ENTROPY_FROZEN
+                                                  : config::ENTROPY_AUTO);
+  if (arm == study::kDriveBaselineArm) {
+    sac.set_bypass_off(true);
+  } else if (arm == study::kDriveBypassArm) {
+    sac.set_bypass_off(false);
+    sac.set_a_on(0.9);
+    sac.set_delta(0.001);
+  } else {
+    throw ConfigError("study drive: unknown arm \"" + arm + "\" (baseline, bypass)");
+  }
+  config.mutable_eval()->set_eval_at_start(true);
+  ApplyOverrides(overrides, config);
+  return config;
+}
+
+int RunDriveWarmCommand(const DriveWarmOptions& options, const std::atomic<bool>& interrupt) {
+  if (!options.verbose) spdlog::set_level(spdlog::level::warn);
+  const std::filesystem::path warm_dir = options.out;
+  const std::filesystem::path run_dir = warm_dir / kWarmRunFolder;
+  if (!FinalEvaluation(run_dir)) {
+    deploy::LaunchOptions launch;
+    launch.run_dir = run_dir;
+    launch.interrupt = &interrupt;
+    launch.on_progress = ProgressPrinter();
+    if (Resumable(run_dir)) {
+      if (!options.config.empty() || options.steps || options.actors || !options.overrides.empty())
+        std::cout << "drive-warm: the run continues with its own config.txtpb; --config, --steps, "
+                     "--actors and --set are not applied (remove the folder to start over)\n";
+      launch.resume = true;
+      std::cout << "drive-warm: continuing the run in " << run_dir.string() << " ("
+                << deploy::DescribeResumeState(deploy::LoadRunForResume(run_dir), run_dir) << ")"
+                << std::endl;
+    } else {
+      config::RunConfig config =
+          LoadRunConfig(options.config.empty() ? DefaultWarmConfig().string() : options.config);
+      if (options.steps > 0) config.set_total_steps(options.steps);
+      if (options.actors > 0) config.mutable_actor()->set_num_actors(options.actors);
+      ApplyOverrides(options.overrides, config);
+      launch.config = config;
+      std::cout << "drive-warm: " << config.total_steps() << " steps of vanilla SAC on drive at "
+                << "traffic density " << config.env().drive().traffic_density() << " with "
+                << config.actor().num_actors() << " actors, in " << run_dir.string() << std::endl;
+    }
+    const deploy::RunOutcome outcome = deploy::LaunchRun(launch);
+    if (!outcome.completed) {
+      std::cout << "drive-warm: " << (outcome.suspended ? "suspended" : "interrupted") << " after "
+                << std::fixed << std::setprecision(0) << outcome.wall_s
+                << " s; run the same command again to continue" << std::endl;
+      return 130;
+    }
+  }
+  const study::WarmCheckpoint warm = SummarizeWarmRun(warm_dir);
+  std::cout << DescribeWarm(warm) << "wrote " << (warm_dir / kWarmSummaryFile).string()
+            << std::endl;
+  return 0;
+}
+
+int RunDriveStudyCommand(DriveStudyOptions options, const std::atomic<bool>& interrupt) {
+  if (!options.verbose) spdlog::set_level(spdlog::level::warn);
+  if (options.jobs <= 0)
+    options.jobs = static_cast<int>(std::max(1L, sysconf(_SC_NPROCESSORS_ONLN)));
+  study::WarmCheckpoint warm;
+  study::ReadTextProto(std::filesystem::path(options.warm) / kWarmSummaryFile,
+                       "the warm checkpoint's summary (run `unthrottle study drive-warm` first)",
+                       &warm);
+  config::RunConfig base =
+      LoadRunConfig(options.config.empty() ? DefaultFinetuneConfig().string() : options.config);
+  if (options.steps > 0) base.set_total_steps(options.steps);
+  if (options.eval_every > 0) base.mutable_eval()->set_eval_every(options.eval_every);
+  // The arms continue the checkpoint's networks.
+  *base.mutable_sac()->mutable_hidden() = warm.hidden();
+
+  const std::filesystem::path study_dir =
+      options.out.empty() ? DefaultStudyDir("drive") : options.out;
+  std::filesystem::create_directories(study_dir / "runs");
+  study::DriveStudySpec spec;
+  spec.set_last_evaluations(options.last_evaluations);
+  *spec.mutable_warm() = warm;
+  std::vector<deploy::SweepRun> runs;
+  struct Arm {
+    std::string setting, arm;
+  };
+  std::vector<Arm> run_arms;  // parallel to runs
+  for (const std::string& name : options.settings) {
+    const study::DriveSetting setting =
+        ParseDriveSetting(name, options.eval_episodes, options.frozen_eval_episodes);
+    *spec.add_settings() = setting;
+    for (int k = 0; k < options.seeds; ++k) {
+      const uint64_t seed = options.first_seed + k;
+      for (const char* arm : {study::kDriveBaselineArm, study::kDriveBypassArm}) {
+        deploy::SweepRun run;
+        run.label = name + " " + arm + " s" + std::to_string(seed);
+        run.config = DriveArmConfig(base, setting, arm, seed, warm.path(), options.overrides);
+        run.run_dir = study_dir / "runs" / (name + "-" + arm + "-s" + std::to_string(seed));
+        runs.push_back(std::move(run));
+        run_arms.push_back({name, arm});
+      }
+    }
+  }
+  const config::RunConfig& first = runs.front().config;
+  spec.set_budget(first.total_steps());
+  spec.set_eval_every(first.eval().eval_every());
+  spec.set_warm_up(first.replay().learning_starts());
+  study::SaveDriveStudySpec(study_dir / study::kDriveSpecFile, spec);
+  std::cout << "study drive: " << runs.size() << " runs (" << options.settings.size()
+            << " settings x " << options.seeds << " seeds x 2 arms, " << spec.budget()
+            << " steps, evaluation every " << spec.eval_every() << " and at 0), " << options.jobs
+            << " at a time, in " << study_dir.string() << "\n"
+            << DescribeWarm(warm) << std::flush;
+
+  double wall_s = 0;
+  const std::vector<deploy::SweepResult> results =
+      RunStudySweep(runs, options.jobs, interrupt, wall_s);
+
+  const auto completed = [](const deploy::SweepResult& r) { return r.outcome.completed; };
+  if (!std::all_of(results.begin(), results.end(), completed)) {
+    std::cout << "study interrupted: " << std::count_if(results.begin(), results.end(), completed)
+              << " of " << results.size()
+              << " runs completed (their folders are kept); no report written\n";
+    return 130;
+  }
+  std::vector<study::DrivePoint> points;
+  std::vector<study::TrainingValue> training;
+  for (size_t i = 0; i < results.size(); ++i) {
+    const Arm& arm = run_arms[i];
+    const uint64_t seed = runs[i].config.seed();
+    const std::filesystem::path& run_dir = results[i].outcome.run_dir;
+    // From curve.csv, as the warm summary's held-out metrics, so that equal evaluations read
+    // back equal (10 significant digits, deploy/curve_file.h).
+    for (const msg::EvalResult& eval : deploy::ReadCurve(run_dir / "curve.csv").rows)
+      points.push_back(study::DrivePointFromEval(arm.setting, arm.arm, seed, eval));
+    const std::vector<study::TrainingValue> values = study::SummarizeTrainingStats(
+        run_dir / "stats.jsonl", spec.eval_every(), spec.budget(), arm.setting, arm.arm, seed);
+    training.insert(training.end(), values.begin(), values.end());
+  }
+  study::WriteDriveCurves(study_dir / study::kDriveCurvesFile, points);
+  study::WriteTrainingValues(study_dir / study::kTrainingFile, training);
+  const int status = study::RunReport(study_dir.string(), std::cout);
+  const std::string timing = FormatSweepTiming(results, wall_s, options.jobs);
+  std::cout << timing;
+  study::WriteTextFile(study_dir / "timing.txt", timing);
+  return status;
+}
+
+}  // namespace unthrottle::tools
