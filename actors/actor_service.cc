@@ -46,7 +46,8 @@ ActorService::ActorService(const RoleContext& context, uint32_t actor_id,
       credit_(context.participant, wire::kCreditTopic),
       control_(context.participant, wire::kControlTopic),
       started_(Clock::now()),
-      last_stats_(started_) {
+      last_stats_(started_),
+      resend_log_(name_, started_) {
   if (actor_id >= static_cast<uint32_t>(context.config.actor().num_actors())) {
     throw std::invalid_argument(
         "actor id " + std::to_string(actor_id) +
@@ -205,10 +206,12 @@ void ActorService::ResendIfStuck() {
   const std::optional<ActorCore::Resend> resend = core_.ResendIfStuck(Clock::now());
   if (!resend) return;
   if (!resend->batches.empty()) {
-    const uint64_t have = core_.credit()->actor_inserted();
-    spdlog::warn("{}: the replay holds {} of the {} transitions sent after {} s; sending {} again",
-                 name_, have, core_.sent(), ActorCore::kResendAfter.count(), core_.sent() - have);
+    const uint64_t resent_before = core_.resent();
     Resend(resend->batches);
+    ++resends_;
+    resend_log_.Add("resends (unacknowledged for " +
+                    std::to_string(ActorCore::kResendAfter.count()) + " s)");
+    resend_log_.Add("transitions sent again", core_.resent() - resent_before);
   }
   transitions_.Publish(resend->report);
 }
@@ -320,6 +323,7 @@ void ActorService::Run() {
     DrainInputs();
     const Clock::time_point now = Clock::now();
     if (now - last_stats_ >= kStatsInterval) PublishStats(now);
+    resend_log_.LogIfDue(now);
     switch (core_.Decide(collector_.steps(), policy_->version(), context_.stop.load(),
                          options_.save_on_stop)) {
       case ActorCore::Next::kSuspend:
@@ -466,6 +470,7 @@ void ActorService::PublishStats(Clock::time_point now) {
   }
   values[stats::kFinished] = finished_ ? 1.0 : 0.0;
   values["resent"] = static_cast<double>(core_.resent());
+  values["resends"] = static_cast<double>(resends_);
   values["started_over"] = static_cast<double>(core_.started_over());
   values["resend_log_bytes"] = static_cast<double>(core_.log().bytes());
   values[stats::kCreditGaps] = static_cast<double>(credit_.stats().gaps);

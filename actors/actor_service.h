@@ -59,7 +59,9 @@
 //   when the log no longer reaches back (its memory bound), continues from what the replay
 //   holds with fresh episodes. While it waits, an actor whose sent transitions stay
 //   unacknowledged for ActorCore::kResendAfter sends them again (the replay refuses repeats and
-//   holes, replay/replay_core.h, so this never duplicates or skips).
+//   holes, replay/replay_core.h, so this never duplicates or skips). Such resends are
+//   expected under load: counted on stats (resends, resent) and logged as one line per
+//   IntervalTally::kInterval.
 //
 // What the actor decides (the next action, the step's size, the batches' counts, what a
 // restarted replay lacks, when to send again) is ActorCore (actor_core.h), tested without
@@ -75,6 +77,7 @@
 #include "actors/actor_state.pb.h"
 #include "actors/collector.h"
 #include "actors/policy/eigen_policy.h"
+#include "common/interval_tally.h"
 #include "common/role_context.h"
 #include "proto/wire/pubsub.h"
 #include "unthrottle/messages.pb.h"
@@ -180,6 +183,8 @@ class ActorService {
   double credit_wait_s_ = 0;
   double weights_wait_s_ = 0;
   bool finished_ = false;  // the budget is used: Run returns
+  uint64_t resends_ = 0;   // times ResendIfStuck sent transitions again
+  IntervalTally resend_log_;
 };
 
 }  // namespace unthrottle::actors

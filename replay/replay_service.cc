@@ -85,7 +85,8 @@ ReplayService::ReplayService(const RoleContext& context, ReplayServiceOptions op
       waitset_(context.participant),
       last_credit_(core_.num_actors()),
       instance_(NewInstance()),
-      persisted_(core_.num_actors()) {
+      persisted_(core_.num_actors()),
+      resends_(RoleName::Replay().str(), Clock::now()) {
   // What a restored core holds came from a complete snapshot.
   for (uint32_t actor = 0; actor < core_.num_actors(); ++actor)
     persisted_[actor] = core_.limiter().actor_inserted(actor);
@@ -138,6 +139,7 @@ void ReplayService::Run() {
     ServeReady();
     const Clock::time_point now = Clock::now();
     PublishCredits(now);
+    resends_.LogIfDue(now);
     if (now >= next_stats) {
       PublishStats();
       next_stats = now + kStatsEvery;
@@ -173,6 +175,7 @@ ReplayService::Ending ReplayService::ReceiveOnce(Clock::duration idle) {
 }
 
 void ReplayService::HandleBatch(const wire::Received<msg::TransitionBatch>& received) {
+  const uint64_t gaps_before = core_.counters().gap_batches;
   const AdmitResult result = core_.Admit(received.message);
   const ReplayCounters& counters = core_.counters();
   switch (result.admission) {
@@ -180,16 +183,15 @@ void ReplayService::HandleBatch(const wire::Received<msg::TransitionBatch>& rece
       ServeReady();
       return;
     case Admission::kRejected:
-      if (ShouldLog(counters.rejected_batches)) {
+      if (counters.gap_batches > gaps_before) {
+        resends_.Add("batches refused for a hole before them (their actor sends it again)");
+      } else if (ShouldLog(counters.rejected_batches)) {
         spdlog::warn("replay: rejected transitions batch #{} from {} (rejection {}): {}",
                      received.sequence, received.sender, counters.rejected_batches, result.reason);
       }
       return;
     case Admission::kDuplicate:
-      if (ShouldLog(counters.duplicate_batches)) {
-        spdlog::warn("replay: duplicate transitions batch #{} from {} (duplicate {}): {}",
-                     received.sequence, received.sender, counters.duplicate_batches, result.reason);
-      }
+      resends_.Add("duplicate batches refused (sent again)");
       return;
   }
 }

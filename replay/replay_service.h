@@ -8,7 +8,10 @@
 // actor's Credit is published whenever it changes and all of them again every 200 ms (a
 // restarted actor learns where it stands); before the first sample batch it waits for 1
 // matched reader, before the first credit for num_actors, each at most 10 s, logging while it
-// waits. Stats about once per second.
+// waits. Stats about once per second. Batches an actor sent again (duplicates, refused) and
+// batches after a hole (refused until the actor sends the missing ones) are expected after a
+// delay or a loss: counted on stats (duplicate_batches, gap_batches) and logged as one line
+// per IntervalTally::kInterval, not one warning each.
 //
 // Snapshots go to <run_dir>/replay_snapshots/: on Control SNAPSHOT, every
 // replay.snapshot_every_s seconds when positive, on Control CUT (the learner cut the run for
@@ -27,6 +30,7 @@
 #include <optional>
 #include <vector>
 
+#include "common/interval_tally.h"
 #include "common/role_context.h"
 #include "proto/wire/pubsub.h"
 #include "proto/wire/waitset.h"
@@ -104,6 +108,9 @@ class ReplayService {
   uint64_t snapshots_taken_ = 0;
   uint64_t snapshot_failures_ = 0;
   uint64_t publish_failures_ = 0;
+  // Batches an actor sent again (duplicates) or after a loss (holes): expected, logged per
+  // interval.
+  IntervalTally resends_;
 };
 
 }  // namespace unthrottle::replay
