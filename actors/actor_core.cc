@@ -125,4 +125,18 @@ std::optional<int64_t> ActorCore::PolicyLag(uint64_t policy_version) const {
       0, protocol_.UpdatesDue(EstimatedGlobalReported()) - static_cast<int64_t>(policy_version));
 }
 
+std::optional<std::string> HeldBackProblem(const config::RunConfig& config, const EnvSpec& spec) {
+  const config::ActorConfig& actor = config.actor();
+  const int64_t held_back =
+      static_cast<int64_t>(actor.blame_history()) * actor.envs_per_actor() * actor.num_actors();
+  const RunProtocol protocol(config);
+  if (!spec.has_failures || protocol.total_updates() == 0 ||
+      held_back <= protocol.learning_starts())
+    return std::nullopt;
+  return "replay.learning_starts " + std::to_string(protocol.learning_starts()) + " is below the " +
+         std::to_string(held_back) + " transitions that " + spec.name +
+         "'s blame windows may hold back (actor.blame_history x envs_per_actor x num_actors): "
+         "the first update would find nothing to sample";
+}
+
 }  // namespace unthrottle::actors

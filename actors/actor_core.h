@@ -15,8 +15,10 @@
 #include <chrono>
 #include <cstdint>
 #include <optional>
+#include <string>
 #include <vector>
 
+#include "actors/env.h"
 #include "actors/resend_log.h"
 #include "common/run_protocol.h"
 #include "unthrottle/config.pb.h"
@@ -136,5 +138,11 @@ class ActorCore {
   uint64_t resent_ = 0;        // transitions sent again
   uint64_t started_over_ = 0;  // times it continued from the replay with fresh episodes
 };
+
+// Why the first update of a run would find no row to sample, or nullopt: an environment with
+// failures (EnvSpec.has_failures) holds up to actor.blame_history x envs_per_actor x num_actors
+// transitions back in its blame windows (actor_service.h), so replay.learning_starts must be at
+// least that when the run has updates.
+std::optional<std::string> HeldBackProblem(const config::RunConfig& config, const EnvSpec& spec);
 
 }  // namespace unthrottle::actors

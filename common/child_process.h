@@ -23,6 +23,8 @@ class ChildProcess {
                         const std::optional<std::filesystem::path>& stderr_log = std::nullopt);
   // Kills the child if it still runs.
   virtual ~ChildProcess();
+  // Its process id (for /proc/<pid>/); -1 once it was reaped.
+  pid_t pid() const { return pid_; }
   ChildProcess(const ChildProcess&) = delete;
   ChildProcess& operator=(const ChildProcess&) = delete;
 

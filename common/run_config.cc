@@ -114,13 +114,34 @@ std::optional<FieldProblem> FindSacProblem(const config::SacConfig& sac) {
   return std::nullopt;
 }
 
+// Serial mode is lockstep written as one loop (deploy/serial_host.h): the settings whose
+// values make a run lockstep, and what they must be there.
+std::optional<FieldProblem> FindSerialProblem(const config::RunConfig& c) {
+  if (c.mode() != "serial") return std::nullopt;
+  const std::string why = " in serial mode, which runs lockstep only (got ";
+  if (c.actor().num_actors() != 1)
+    return Problem("actor.num_actors", "must be 1" + why + Num(c.actor().num_actors()) + ")");
+  if (c.replay().updates_per_step() != 1.0)
+    return Problem("replay.updates_per_step",
+                   "must be 1" + why + Num(c.replay().updates_per_step()) + ")");
+  if (c.replay().max_step_lead() != 1)
+    return Problem("replay.max_step_lead",
+                   "must be 1" + why + Num(c.replay().max_step_lead()) + ")");
+  if (c.actor().max_weight_lag() != 0)
+    return Problem("actor.max_weight_lag",
+                   "must be 0" + why + Num(c.actor().max_weight_lag()) + ")");
+  return std::nullopt;
+}
+
 namespace {
 
 // Consistency rules; each names the offending field by its path.
 std::optional<FieldProblem> FindProblem(const config::RunConfig& c) {
   if (c.total_steps() <= 0) return Problem("total_steps", "must be positive (got " + Num(c.total_steps()) + ")");
-  if (c.mode() != "embedded" && c.mode() != "process")
-    return Problem("mode", "must be \"embedded\" or \"process\" (got \"" + c.mode() + "\")");
+  if (c.mode() != "embedded" && c.mode() != "process" && c.mode() != "serial")
+    return Problem("mode",
+                   "must be \"embedded\", \"process\" or \"serial\" (got \"" + c.mode() + "\")");
+  if (std::optional<FieldProblem> serial_problem = FindSerialProblem(c)) return serial_problem;
   if (std::optional<FieldProblem> sac_problem = FindSacProblem(c.sac())) return sac_problem;
   const auto& replay = c.replay();
   if (replay.capacity() <= 0) return Problem("replay.capacity", "must be positive (got " + Num(replay.capacity()) + ")");
@@ -305,6 +326,10 @@ int MachineCores() { return static_cast<int>(std::max(1L, sysconf(_SC_NPROCESSOR
 std::string ResolveLearnerThreads(config::RunConfig& config, int parallel_runs) {
   config::SacConfig& sac = *config.mutable_sac();
   if (sac.num_threads() > 0) return std::to_string(sac.num_threads()) + " (sac.num_threads)";
+  if (config.mode() == "serial") {
+    sac.set_num_threads(1);
+    return "1 (auto: serial mode runs on one thread)";
+  }
   const int cores = MachineCores(), runs = std::max(1, parallel_runs);
   if (sac.backend() == "torch") {
     sac.set_num_threads(1);

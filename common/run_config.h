@@ -40,6 +40,10 @@ struct FieldProblem {
 // rules that need the environment's act_dim).
 std::optional<FieldProblem> FindSacProblem(const config::SacConfig& sac);
 
+// In mode "serial", the first lockstep setting with another value (one actor, ratio 1,
+// lead 1, lag 0); nullopt otherwise. Part of ValidateRunConfig.
+std::optional<FieldProblem> FindSerialProblem(const config::RunConfig& config);
+
 // Text format of the config with every default filled in, as printed into each run folder.
 std::string FormatRunConfig(const config::RunConfig& config);
 
@@ -48,7 +52,7 @@ int MachineCores();
 
 // Replaces sac.num_threads = 0 (auto) by the learner's share of this machine when
 // `parallel_runs` runs share it: floor(MachineCores() / parallel_runs), at least 1, for the
-// eigen backend; 1 for torch. Returns how the value in force was chosen, for run_info.txt
+// eigen backend; 1 for torch and in serial mode (one thread). Returns how the value in force was chosen, for run_info.txt
 // ("2 (auto: 2 cores, 1 run at a time)" or "3 (sac.num_threads)").
 std::string ResolveLearnerThreads(config::RunConfig& config, int parallel_runs);
 

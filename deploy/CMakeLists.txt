@@ -6,7 +6,7 @@ if(NOT UNTHROTTLE_GIT_COMMIT)
   set(UNTHROTTLE_GIT_COMMIT "unknown")
 endif()
 
-add_library(unthrottle_evaluator STATIC curve_file.cc evaluator_service.cc)
+add_library(unthrottle_evaluator STATIC curve_file.cc snapshot_evaluation.cc evaluator_service.cc)
 target_link_libraries(unthrottle_evaluator PUBLIC unthrottle_actors unthrottle_common)
 
 add_executable(unthrottle-evaluator evaluator_main.cc)
@@ -19,6 +19,7 @@ add_library(unthrottle_deploy STATIC
   launcher.cc
   embedded_host.cc
   process_host.cc
+  serial_host.cc
   sweep.cc)
 target_link_libraries(unthrottle_deploy PUBLIC
   unthrottle_evaluator unthrottle_actors unthrottle_replay unthrottle_learner unthrottle_common

@@ -4,14 +4,10 @@
 
 #include <algorithm>
 #include <chrono>
-#include <fstream>
 #include <functional>
-#include <memory>
 #include <thread>
 
 #include "actors/env.h"
-#include "actors/evaluation.h"
-#include "actors/policy/eigen_policy.h"
 #include "common/role_name.h"
 #include "common/seconds.h"
 #include "deploy/curve_file.h"
@@ -55,9 +51,12 @@ EvaluatorService::EvaluatorService(const RoleContext& context, EvaluatorServiceO
       curve_path_(context.run_dir / "curve.csv") {
   // Fail at start-up, not at the first evaluation, when the environment is unknown.
   actors::MakeEnv(context.config.env());
-  if (!options.restore) return;
+  if (!options.restore) {
+    curve_.emplace(curve_path_);
+    return;
+  }
   Curve curve = ReadCurve(curve_path_);
-  curve_columns_ = std::move(curve.columns);
+  curve_.emplace(curve_path_, std::move(curve.columns));
   for (msg::EvalResult& row : curve.rows)
     evaluated_[{row.env_step(), row.final()}] = std::move(row);
   spdlog::info("evaluator: continuing the curve {} after {} evaluations", curve_path_.string(),
@@ -93,7 +92,7 @@ void EvaluatorService::Run() {
                         snapshot->message.env_step(), snapshot->sender, error.what());
           continue;
         }
-        AppendToCurve(result);
+        curve_->Append(result);
         evaluated_[key] = result;
       }
       WaitForReaders(results_, kResultReaders, context_.stop, [this] { PublishStats(); });
@@ -109,42 +108,12 @@ void EvaluatorService::Run() {
 
 msg::EvalResult EvaluatorService::Evaluate(const msg::EvalSnapshot& snapshot) {
   const auto started = Clock::now();
-  const auto& env_config = context_.config.env();
-  const std::unique_ptr<actors::Env> probe = actors::MakeEnv(env_config);
-  const actors::EnvSpec& spec = probe->spec();
-  actors::RequireSpaces(snapshot.weights(), spec.obs_dim, spec.act_dim, spec.name);
-  actors::EigenPolicy policy(snapshot.weights());
-  std::vector<float> mean_action;
-  const actors::BatchPolicy act = [&](const float* obs, int n, float* action) {
-    mean_action.resize(static_cast<size_t>(n) * policy.act_dim());
-    policy.Act(obs, n, /*noise=*/nullptr, action, mean_action.data());
-  };
-  const auto metrics = actors::Evaluate([&] { return actors::MakeEnv(env_config); }, act);
-
-  msg::EvalResult result;
-  result.set_env_step(snapshot.env_step());
-  result.set_update(snapshot.update());
-  result.set_final(snapshot.final());
-  result.set_episodes(probe->EvaluationEpisodes());
-  for (const auto& [name, value] : metrics) (*result.mutable_metrics())[name] = value;
+  msg::EvalResult result = EvaluateSnapshot(context_.config.env(), snapshot);
   ++evaluations_;
   last_eval_seconds_ = Seconds(Clock::now() - started);
   spdlog::debug("evaluator: step {} return {}", snapshot.env_step(),
-                metrics.count("return") ? metrics.at("return") : 0.0);
+                result.metrics().count("return") ? result.metrics().at("return") : 0.0);
   return result;
-}
-
-void EvaluatorService::AppendToCurve(const msg::EvalResult& result) {
-  const bool fresh = curve_columns_.empty();
-  if (fresh) {
-    for (const auto& [name, value] : result.metrics()) curve_columns_.push_back(name);
-    std::sort(curve_columns_.begin(), curve_columns_.end());
-  }
-  std::ofstream out(curve_path_, fresh ? std::ios::trunc : std::ios::app);
-  if (fresh) out << CurveHeader(curve_columns_);
-  out << CurveRow(result, curve_columns_);
-  out.flush();
-  if (!out) throw std::runtime_error(curve_path_.string() + ": cannot write the curve");
 }
 
 void EvaluatorService::PublishStats() {

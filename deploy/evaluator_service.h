@@ -16,11 +16,13 @@
 
 #include <filesystem>
 #include <map>
+#include <optional>
 #include <string>
 #include <utility>
 #include <vector>
 
 #include "common/role_context.h"
+#include "deploy/snapshot_evaluation.h"
 #include "proto/wire/pubsub.h"
 #include "unthrottle/messages.pb.h"
 
@@ -41,10 +43,8 @@ class EvaluatorService {
   void Run();
 
  private:
-  // Throws std::invalid_argument when the snapshot's weights do not fit the environment or
-  // fail the policy's checks.
+  // EvaluateSnapshot (snapshot_evaluation.h), timed for the stats.
   msg::EvalResult Evaluate(const msg::EvalSnapshot& snapshot);
-  void AppendToCurve(const msg::EvalResult& result);
   void PublishStats();
 
   const RoleContext& context_;
@@ -53,7 +53,7 @@ class EvaluatorService {
   wire::Publisher<msg::EvalResult> results_;
   wire::Publisher<msg::Stats> stats_;
   std::filesystem::path curve_path_;
-  std::vector<std::string> curve_columns_;  // metric names, fixed by the first result
+  std::optional<CurveWriter> curve_;  // made once the curve was read back (restoring)
   // Every result on the curve, by (env_step, final).
   std::map<std::pair<uint64_t, bool>, msg::EvalResult> evaluated_;
   uint64_t evaluations_ = 0;

@@ -22,6 +22,7 @@
 #include "deploy/curve_file.h"
 #include "deploy/role_host.h"
 #include "deploy/run_folder.h"
+#include "deploy/serial_host.h"
 #include "deploy/tensorboard/run_recorder.h"
 #include "learner/checkpoint_file.h"
 #include "proto/unthrottle/stats_keys.h"
@@ -376,6 +377,9 @@ RunOutcome LaunchRun(const LaunchOptions& options) {
   if (options.resume) {
     if (options.run_dir.empty()) throw ConfigError("resume: the run folder is required");
     config = LoadRunForResume(options.run_dir);
+    if (config.mode() == "serial")
+      throw ConfigError("mode: a serial run is not resumable (" + options.run_dir.string() +
+                        "); start it again");
     outcome.run_dir = options.run_dir;
     outcome.curve = ReadCurve(options.run_dir / "curve.csv").rows;
     spdlog::info("launcher: resuming run {} in {}: {}", config.run_id(), options.run_dir.string(),
@@ -390,6 +394,8 @@ RunOutcome LaunchRun(const LaunchOptions& options) {
     PrepareRunFolder(config, outcome.run_dir, learner_threads);
   }
   outcome.run_id = config.run_id();
+  if (config.mode() == "serial")
+    return SerialRun(config, outcome.run_dir).Run(options.on_progress, options.interrupt);
 
   const auto started = Clock::now();
   Launch launch(options, config, outcome);

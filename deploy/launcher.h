@@ -2,7 +2,8 @@
 // Starts one run: replay, learner, N actors and the evaluator, in embedded mode (threads of
 // this process, one DDS participant each, over the same topics) or process mode (one process
 // per role, each role's executable also startable by hand). Watches the roles and stops
-// everything once the final evaluation is in, or when a role fails beyond repair.
+// everything once the final evaluation is in, or when a role fails beyond repair. Serial
+// mode runs the same parts as one loop on the caller's thread instead (serial_host.h).
 //
 // Interrupt (Ctrl-C, SIGTERM to `unthrottle run`): the launcher publishes Control SUSPEND, the
 // learner cuts the run at a consistent point (deploy/run_folder.h "resume state"), every role

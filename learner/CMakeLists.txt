@@ -10,6 +10,7 @@ add_library(unthrottle_learner STATIC
   diagnostics.cc
   learner_core.cc
   learner_service.cc
+  run_backend.cc
   sac_params.cc
   eigen/actor_network.cc
   eigen/adam.cc

@@ -57,4 +57,11 @@ bool SetBlasThreads(int threads) {
   return true;
 }
 
+bool StopBlasThreads() {
+  auto* shutdown = Find<int()>("blas_thread_shutdown_");
+  if (shutdown == nullptr) return false;
+  shutdown();
+  return true;
+}
+
 }  // namespace unthrottle::learner

@@ -24,4 +24,10 @@ std::string FormatBlasInfo(const BlasInfo& info);
 // openblas_set_num_threads(threads) when OpenBLAS is loaded; returns whether it was.
 bool SetBlasThreads(int threads);
 
+// Ends OpenBLAS's worker threads, which its pthread build starts when the library loads
+// (LibTorch links it), idle or not: blas_thread_shutdown_, what OpenBLAS's own fork handler
+// calls. A later BLAS call that wants threads starts them again. Returns whether OpenBLAS is
+// loaded. Serial mode calls it so that its process is one thread.
+bool StopBlasThreads();
+
 }  // namespace unthrottle::learner

@@ -13,6 +13,13 @@ add_dependencies(deploy_tests unthrottle-actor unthrottle-replay unthrottle-lear
                  unthrottle-evaluator unthrottle)
 gtest_discover_tests(deploy_tests PROPERTIES TIMEOUT 300)
 
+# Serial mode against embedded lockstep, its one thread (it runs the `unthrottle` command),
+# its refusals.
+add_executable(serial_mode_tests serial_mode_test.cc)
+target_link_libraries(serial_mode_tests PRIVATE unthrottle_deploy GTest::gtest_main)
+add_dependencies(serial_mode_tests unthrottle)
+gtest_discover_tests(serial_mode_tests PROPERTIES TIMEOUT 300)
+
 # The pieces of resume and restart, one by one (environment, collector, actor state, resend
 # log, the replay's fault handling, the curve file).
 add_executable(resume_state_tests resume_state_test.cc)

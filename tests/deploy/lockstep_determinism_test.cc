@@ -6,48 +6,25 @@
 #include <unistd.h>
 
 #include "deploy/launcher.h"
-#include "learner/checkpoint_file.h"
+#include "tests/deploy/finished_run.h"
 #include "tests/deploy/run_test_util.h"
 
 namespace unthrottle::deploy {
 namespace {
 
+using testing::CollectFinished;
+using testing::ExpectSameParameters;
+using testing::Finished;
 using testing::ReadFile;
+using testing::SmallDriveRun;
 using testing::SmallToyRun;
 using testing::TempDir;
-
-struct Finished {
-  RunOutcome outcome;
-  std::string curve_csv;
-  ckpt::Checkpoint checkpoint;
-};
 
 Finished RunToCompletion(const config::RunConfig& config, const std::filesystem::path& dir) {
   LaunchOptions options;
   options.config = config;
   options.run_dir = dir;
-  Finished finished{LaunchRun(options), ReadFile(dir / "curve.csv"), {}};
-  // learner-<k>.ckpt: the one with the largest k is the last.
-  std::filesystem::path newest;
-  long newest_k = -1;
-  for (const auto& entry : std::filesystem::directory_iterator(dir / "checkpoints")) {
-    const std::string name = entry.path().stem().string();
-    const long k = std::stol(name.substr(name.find('-') + 1));
-    if (k > newest_k) newest_k = k, newest = entry.path();
-  }
-  finished.checkpoint = learner::ReadCheckpointFile(newest);
-  return finished;
-}
-
-void ExpectSameParameters(const ckpt::Checkpoint& a, const ckpt::Checkpoint& b) {
-  ASSERT_EQ(a.parameters_size(), b.parameters_size());
-  for (int i = 0; i < a.parameters_size(); ++i) {
-    EXPECT_EQ(a.parameters(i).name(), b.parameters(i).name());
-    EXPECT_EQ(a.parameters(i).SerializeAsString(), b.parameters(i).SerializeAsString())
-        << "parameter " << a.parameters(i).name() << " differs";
-  }
-  EXPECT_EQ(a.log_alpha(), b.log_alpha());
-  EXPECT_EQ(a.updates(), b.updates());
+  return CollectFinished(LaunchRun(options), dir);
 }
 
 TEST(LockstepDeterminism, SameSeedGivesBitIdenticalCurvesEmbeddedProcessAndRepeated) {
@@ -84,17 +61,7 @@ TEST(LockstepDeterminism, DifferentSeedsGiveDifferentCurves) {
 // the same curve and final parameters on one learner thread and on two.
 TEST(LockstepDeterminism, DriveRunIsBitIdenticalOnOneAndTwoLearnerThreads) {
   TempDir dir("lockstep-threads");
-  config::RunConfig config;
-  config.set_seed(3);
-  config.set_total_steps(1200);
-  config.mutable_env()->set_name("drive");
-  config.mutable_env()->mutable_drive()->set_horizon(300);
-  config.mutable_env()->mutable_drive()->set_eval_num_scenarios(2);
-  config.mutable_replay()->set_learning_starts(400);
-  config.mutable_eval()->set_eval_every(600);
-  config.mutable_sac()->add_hidden(128);
-  config.mutable_sac()->add_hidden(128);
-  config.mutable_sac()->set_bypass_off(false);
+  config::RunConfig config = SmallDriveRun(/*steps=*/1200, /*eval_every=*/600, /*width=*/128);
   std::vector<Finished> runs;
   for (int threads : {1, 2}) {
     config.mutable_sac()->set_num_threads(threads);

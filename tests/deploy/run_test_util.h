@@ -1,6 +1,7 @@
 #pragma once
 // Small toy runs for the launcher's tests: real roles, real DDS, small budgets.
 
+#include <gtest/gtest.h>
 #include <sys/types.h>
 
 #include <filesystem>
@@ -8,6 +9,7 @@
 #include <sstream>
 #include <string>
 
+#include "unthrottle/checkpoint.pb.h"
 #include "unthrottle/config.pb.h"
 
 namespace unthrottle::deploy::testing {
@@ -28,6 +30,23 @@ inline config::RunConfig SmallToyRun(uint64_t seed, int64_t steps, const std::st
   return config;
 }
 
+// A short lockstep drive run (bypass arm): 300-step episodes, two evaluation scenarios,
+// learning_starts 400 (above what the blame windows hold back), hidden [width, width].
+inline config::RunConfig SmallDriveRun(int64_t steps, int64_t eval_every, int width) {
+  config::RunConfig config;
+  config.set_seed(3);
+  config.set_total_steps(steps);
+  config.mutable_env()->set_name("drive");
+  config.mutable_env()->mutable_drive()->set_horizon(300);
+  config.mutable_env()->mutable_drive()->set_eval_num_scenarios(2);
+  config.mutable_replay()->set_learning_starts(400);
+  config.mutable_eval()->set_eval_every(eval_every);
+  config.mutable_sac()->add_hidden(width);
+  config.mutable_sac()->add_hidden(width);
+  config.mutable_sac()->set_bypass_off(false);
+  return config;
+}
+
 // The pid of the running role process of the run in `run_dir` whose executable is
 // `executable` ("unthrottle-learner"), or -1.
 inline pid_t FindRole(const std::filesystem::path& run_dir, const std::string& executable) {
@@ -43,6 +62,18 @@ inline pid_t FindRole(const std::filesystem::path& run_dir, const std::string& e
       return static_cast<pid_t>(std::stol(name));
   }
   return -1;
+}
+
+// The learner's parameters, log_alpha and update count agree bit for bit.
+inline void ExpectSameParameters(const ckpt::Checkpoint& a, const ckpt::Checkpoint& b) {
+  ASSERT_EQ(a.parameters_size(), b.parameters_size());
+  for (int i = 0; i < a.parameters_size(); ++i) {
+    EXPECT_EQ(a.parameters(i).name(), b.parameters(i).name());
+    EXPECT_EQ(a.parameters(i).SerializeAsString(), b.parameters(i).SerializeAsString())
+        << "parameter " << a.parameters(i).name() << " differs";
+  }
+  EXPECT_EQ(a.log_alpha(), b.log_alpha());
+  EXPECT_EQ(a.updates(), b.updates());
 }
 
 inline std::string ReadFile(const std::filesystem::path& path) {

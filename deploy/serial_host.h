@@ -1,0 +1,141 @@
+#pragma once
+// Serial mode (mode: "serial"): a lockstep run as one loop on the calling thread, without DDS
+// and without another thread. The same ActorCore, Collector, ReplayCore, LearnerCore, learner
+// backend and snapshot evaluation as the distributed roles, with the same seeds; each
+// message a role would publish goes straight to the core that would take it. Per pass, in
+// this order (docs/serial_mode.md states what exists at update k):
+//
+//   collect  ActorCore::Decide says step: PlanStep, Collector::Step with the newest policy
+//   store    the actor's batch (ActorCore::Seal) into ReplayCore::Admit, sent when the actor
+//            would send it (an episode ended, actor.flush_transitions, before it waits)
+//   sample   the actor waits for credit or weights: ReplayCore::ServeNext for each request
+//            the rate limiter allows
+//   update   LearnerCore::TakeNext, LearnerBackend::Update, LearnerCore::FinishIndex: the next
+//            request, the evaluations due (EvaluateSnapshot, appended to curve.csv), a
+//            checkpoint, the weights (the actor's policy loads version k)
+//   credit   the replay's credit for actor 0 (ActorCore::AcceptCredit)
+//
+// In lockstep the wire only carries these messages, in an order the protocol fixes (the
+// actor cannot step before the credit or weights it waits for, the replay cannot serve k
+// before step ls + k), so a serial run computes what an embedded or process run of the same
+// config computes, bit for bit: curve.csv, the replay's table, sampler and limiter counts,
+// and the learner's parameters (tests/deploy/serial_mode_test.cc). What differs: the
+// actor's batch boundaries during warm-up (the roles also flush after actor.flush_ms, a
+// clock; rows are stored in the same order either way), so the replay's batch counters.
+//
+// Settings: lockstep only, checked by ValidateRunConfig (one actor, ratio 1, lead 1, lag 0);
+// sac.num_threads = 0 resolves to 1 (ResolveLearnerThreads), so the eigen backend starts no
+// worker either. Writes the run folder as a launched run does: curve.csv, stats.jsonl (stats of
+// "replay", "learner" and "actor/0" about once a second and at the end, with the roles'
+// main keys), tb/, checkpoints/ (sac.checkpoint_every and the last). No replay snapshots,
+// no actor state, no resume: an interrupt ends the run after the current pass with the
+// learner's checkpoint (RunOutcome: neither completed nor suspended). Nothing goes on DDS,
+// so `unthrottle monitor` does not see a serial run; its folder has all it would show.
+//
+// Cost: the distributed roles' work without the wire: per step one policy call and the
+// environment step, per update the backend's update (and its copy of the batch).
+
+#include <atomic>
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "actors/actor_core.h"
+#include "actors/collector.h"
+#include "actors/policy/eigen_policy.h"
+#include "deploy/launcher.h"
+#include "deploy/snapshot_evaluation.h"
+#include "deploy/tensorboard/run_recorder.h"
+#include "learner/backend.h"
+#include "learner/diagnostics.h"
+#include "learner/learner_core.h"
+#include "replay/replay_core.h"
+#include "unthrottle/config.pb.h"
+#include "unthrottle/messages.pb.h"
+
+namespace unthrottle::deploy {
+
+class SerialRun {
+ public:
+  // Builds every part from `config` (resolved: ResolveRunConfig) for `run_dir` (prepared:
+  // PrepareRunFolder). Throws ConfigError when config.mode is not "serial",
+  // std::invalid_argument for what a role would refuse at start (unknown environment,
+  // learning_starts below what the blame windows hold back, bad sac fields), CheckpointError
+  // for a warm start that does not load.
+  SerialRun(const config::RunConfig& config, std::filesystem::path run_dir);
+
+  // Runs to the final evaluation, or until `interrupt` is set. `on_progress` (may be empty)
+  // is called about once a second and after every evaluation. Call once. Throws
+  // std::logic_error when the loop stalls (a protocol bug, never a setting: the message says
+  // what waited for what) and what the parts throw (a curve that cannot be written).
+  RunOutcome Run(const std::function<void(const RunProgress&)>& on_progress = {},
+                 const std::atomic<bool>* interrupt = nullptr);
+
+  // What the run holds, during (from on_progress) and after Run: for tests and debugging.
+  const replay::ReplayCore& replay() const { return replay_; }
+  const learner::LearnerBackend& backend() const { return *backend_; }
+  const learner::LearnerCore& learner() const { return learner_; }
+  uint64_t steps() const { return collector_.steps(); }
+
+ private:
+  using Clock = std::chrono::steady_clock;
+
+  void Step();
+  // Seals the steps taken into a batch and stores it.
+  void Flush();
+  // Serves every request the replay allows and applies each batch; then the actor's credit.
+  // False when nothing was served.
+  bool Advance();
+  void Apply(const msg::SampleBatch& batch);
+  void Request(const msg::SampleRequest& request);
+  void Evaluate(uint64_t env_step, bool final);
+  // The policy as version k = learner_.done(), exported once per version.
+  const msg::PolicyWeights& CurrentWeights();
+  void WriteCheckpoint(bool force);
+  void RecordStats(bool force);
+  void Report(bool force);
+  std::string Stalled() const;
+
+  const config::RunConfig config_;
+  const std::filesystem::path run_dir_;
+  const uint32_t flush_transitions_;
+  const Clock::time_point started_;
+
+  actors::Collector collector_;
+  actors::ActorCore actor_;
+  replay::ReplayCore replay_;
+  learner::LearnerCore learner_;
+  std::unique_ptr<learner::LearnerBackend> backend_;
+  std::optional<actors::EigenPolicy> policy_;
+  std::optional<msg::PolicyWeights> exported_;
+
+  msg::TransitionBatch pending_;
+  std::vector<msg::EpisodeSummary> ended_;
+  msg::SampleBatch served_;  // reused for every served request
+
+  CurveWriter curve_;
+  std::ofstream stats_log_;
+  tb::RunRecorder tensorboard_;
+  RunOutcome outcome_;
+  std::function<void(const RunProgress&)> on_progress_;
+
+  // Counters for the stats.
+  uint64_t episodes_ = 0;
+  uint64_t applied_ = 0;
+  uint64_t rejected_ = 0;
+  uint64_t checkpoints_ = 0;
+  uint64_t checkpoint_failures_ = 0;
+  std::optional<uint64_t> last_checkpoint_;
+  learner::DiagnosticsAggregator diagnostics_;
+  Clock::time_point last_stats_;
+  Clock::time_point last_report_;
+  uint64_t steps_at_last_stats_ = 0;
+  uint64_t applied_at_last_stats_ = 0;
+};
+
+}  // namespace unthrottle::deploy

@@ -1,0 +1,282 @@
+// Serial mode (deploy/serial_host.h) is the single loop that lockstep promises to equal: the
+// same config gives, serial and embedded (over DDS, every role a thread), bit-identical
+// curve.csv, replay contents and final learner parameters, for each toy arm, Pendulum and a
+// short drive run; a serial run is one thread; settings that are not lockstep are refused.
+
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstring>
+#include <optional>
+#include <thread>
+
+#include "common/child_process.h"
+#include "common/run_config.h"
+#include "common/run_participant.h"
+#include "deploy/launcher.h"
+#include "deploy/run_folder.h"
+#include "deploy/serial_host.h"
+#include "learner/checkpoint_file.h"
+#include "proto/wire/pubsub.h"
+#include "proto/wire/topics.h"
+#include "replay/snapshot.h"
+#include "tests/deploy/finished_run.h"
+#include "tests/deploy/run_test_util.h"
+
+namespace unthrottle::deploy {
+namespace {
+
+namespace fs = std::filesystem;
+using testing::CollectFinished;
+using testing::ExpectSameParameters;
+using testing::Finished;
+using testing::ReadFile;
+using testing::SmallDriveRun;
+using testing::SmallToyRun;
+using testing::TempDir;
+
+// An embedded lockstep run; once its final evaluation is in (the replay then holds every
+// transition and has served every request), the replay is asked for a snapshot, which is
+// loaded into `replay`.
+Finished RunEmbedded(config::RunConfig config, const fs::path& dir,
+                     std::optional<replay::ReplayCore>& replay) {
+  config.set_mode("embedded");
+  config.set_run_id("serial-test-embedded-" + std::to_string(::getpid()));
+  wire::Participant participant(RunParticipant(config, "test"));
+  wire::Publisher<msg::Control> control(participant, wire::kControlTopic);
+  LaunchOptions options;
+  options.config = config;
+  options.run_dir = dir;
+  bool asked = false;
+  // Called on the launcher's thread: it stops the roles only after this returns.
+  options.on_progress = [&](const RunProgress& progress) {
+    if (asked || !progress.last_eval || !progress.last_eval->final()) return;
+    asked = true;
+    msg::Control snapshot;
+    snapshot.set_command(msg::Control::COMMAND_SNAPSHOT);
+    snapshot.set_reason("test: the replay's contents at the end");
+    control.Publish(snapshot);
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+    while (replay::CompleteSnapshots(replay::SnapshotsDir(dir)).empty() &&
+           std::chrono::steady_clock::now() < deadline)
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  };
+  Finished finished = CollectFinished(LaunchRun(options), dir);
+  const std::vector<fs::path> snapshots = replay::CompleteSnapshots(replay::SnapshotsDir(dir));
+  if (!snapshots.empty())
+    replay.emplace(replay::LoadSnapshot(snapshots.front(), LoadRunConfig(dir / "config.txtpb")));
+  return finished;
+}
+
+// What LaunchRun does for mode "serial", keeping the SerialRun to look into.
+struct Serial {
+  std::unique_ptr<SerialRun> run;
+  Finished finished;
+};
+
+Serial RunSerial(config::RunConfig config, const fs::path& dir) {
+  config.set_mode("serial");
+  config.set_run_id("serial-test-serial-" + std::to_string(::getpid()));
+  config::RunConfig resolved = ResolveRunConfig(config);
+  const std::string threads = ResolveLearnerThreads(resolved, /*parallel_runs=*/1);
+  PrepareRunFolder(resolved, dir, threads);
+  auto run = std::make_unique<SerialRun>(resolved, dir);
+  RunOutcome outcome = run->Run();
+  return Serial{std::move(run), CollectFinished(std::move(outcome), dir)};
+}
+
+// Rows, ring cursor, sampler stream and the rate limiter's counts (not its wait counters,
+// which count when a message happened to arrive, nor the batch counters: the roles' actor
+// also flushes on a clock, actor.flush_ms).
+void ExpectSameReplay(const replay::ReplayCore& a, const replay::ReplayCore& b) {
+  const replay::Table& ta = a.table();
+  const replay::Table& tb = b.table();
+  ASSERT_EQ(ta.size(), tb.size());
+  EXPECT_EQ(ta.cursor().next, tb.cursor().next);
+  EXPECT_EQ(ta.cursor().rows_inserted, tb.cursor().rows_inserted);
+  const Rng::State sa = ta.sampler_state(), sb = tb.sampler_state();
+  EXPECT_EQ(0, std::memcmp(sa.words, sb.words, sizeof(sa.words))) << "sampler streams differ";
+  EXPECT_EQ(sa.has_spare, sb.has_spare);
+  const std::vector<replay::ColumnView> ca = ta.Columns(), cb = tb.Columns();
+  ASSERT_EQ(ca.size(), cb.size());
+  for (size_t c = 0; c < ca.size(); ++c) {
+    ASSERT_EQ(ca[c].name, cb[c].name);
+    ASSERT_EQ(ca[c].row_bytes, cb[c].row_bytes);
+    for (uint64_t row = 0; row < ta.size(); ++row) {
+      const size_t at = row * ca[c].row_bytes;
+      if (std::memcmp(ca[c].data + at, cb[c].data + at, ca[c].row_bytes) != 0) {
+        ADD_FAILURE() << "column " << ca[c].name << " differs first at row " << row;
+        break;
+      }
+    }
+  }
+  const replay::RateLimiter& la = a.limiter();
+  const replay::RateLimiter& lb = b.limiter();
+  EXPECT_EQ(la.inserted_total(), lb.inserted_total());
+  EXPECT_EQ(la.collected_total(), lb.collected_total());
+  EXPECT_EQ(la.served(), lb.served());
+  EXPECT_EQ(la.actor_credit(0), lb.actor_credit(0));
+}
+
+struct Case {
+  std::string name;
+  config::RunConfig config;
+  size_t curve_rows;
+};
+
+void PrintTo(const Case& c, std::ostream* out) { *out << c.name; }
+
+config::RunConfig ToyArm(bool bypass, double a_on, double delta) {
+  config::RunConfig config = SmallToyRun(/*seed=*/5, /*steps=*/1000, "serial");
+  config.mutable_sac()->set_bypass_off(!bypass);
+  config.mutable_sac()->set_a_on(a_on);
+  config.mutable_sac()->set_delta(delta);
+  return config;
+}
+
+std::vector<Case> Cases() {
+  std::vector<Case> cases;
+  // 400, 800 and the final 1000.
+  cases.push_back({"toy_baseline", ToyArm(/*bypass=*/false, 0.9, 0.001), 3});
+  cases.push_back({"toy_gated", ToyArm(/*bypass=*/true, 0.9, 0.001), 3});
+  // Evaluations at 0 and at learning_starts too, and a periodic checkpoint.
+  config::RunConfig ungated = ToyArm(/*bypass=*/true, 0.0, 0.0);
+  ungated.mutable_eval()->set_eval_every(300);
+  ungated.mutable_eval()->set_eval_at_start(true);
+  ungated.mutable_sac()->set_checkpoint_every(250);
+  cases.push_back({"toy_ungated", ungated, 5});
+
+  config::RunConfig pendulum = SmallToyRun(/*seed=*/2, /*steps=*/800, "serial");
+  pendulum.mutable_env()->set_name("pendulum");
+  cases.push_back({"pendulum", pendulum, 2});
+
+  // Blame windows hold transitions back: the rows are stored out of step order.
+  config::RunConfig drive = SmallDriveRun(/*steps=*/700, /*eval_every=*/500, /*width=*/32);
+  drive.mutable_replay()->set_capacity(10000);
+  drive.mutable_sac()->set_batch_size(64);
+  cases.push_back({"drive", drive, 2});
+  return cases;
+}
+
+class SerialMatchesEmbedded : public ::testing::TestWithParam<Case> {};
+
+TEST_P(SerialMatchesEmbedded, CurveReplayAndParametersAreBitIdentical) {
+  const Case& c = GetParam();
+  TempDir dir("serial-" + c.name);
+  std::optional<replay::ReplayCore> embedded_replay;
+  const Finished embedded = RunEmbedded(c.config, dir.path() / "embedded", embedded_replay);
+  const Serial serial = RunSerial(c.config, dir.path() / "serial");
+  ASSERT_TRUE(embedded.outcome.completed);
+  ASSERT_TRUE(serial.finished.outcome.completed);
+  ASSERT_EQ(serial.finished.outcome.curve.size(), c.curve_rows);
+  EXPECT_FALSE(serial.finished.curve_csv.empty());
+  EXPECT_EQ(serial.finished.curve_csv, embedded.curve_csv);
+  EXPECT_EQ(serial.finished.checkpoint.updates(),
+            static_cast<uint64_t>(c.config.total_steps() - c.config.replay().learning_starts()));
+  ExpectSameParameters(serial.finished.checkpoint, embedded.checkpoint);
+  ASSERT_TRUE(embedded_replay.has_value()) << "the embedded replay wrote no snapshot";
+  // The snapshot is of the end: every step collected, every request served.
+  EXPECT_EQ(embedded_replay->limiter().collected_total(),
+            static_cast<uint64_t>(c.config.total_steps()));
+  EXPECT_EQ(embedded_replay->limiter().served(), serial.finished.checkpoint.updates());
+  ExpectSameReplay(serial.run->replay(), *embedded_replay);
+}
+
+INSTANTIATE_TEST_SUITE_P(Lockstep, SerialMatchesEmbedded, ::testing::ValuesIn(Cases()),
+                         [](const ::testing::TestParamInfo<Case>& info) {
+                           return info.param.name;
+                         });
+
+// docs/serial_mode.md: in lockstep the transition of step t (0-based) was collected with the
+// policy of update max(0, t - ls), and update k sampled from the ls + k rows of steps
+// 0 .. ls + k - 1 (the toy holds nothing back, so row t is step t).
+TEST(SerialMode, StepTIsCollectedWithThePolicyOfUpdateTMinusLearningStarts) {
+  TempDir dir("serial-versions");
+  const config::RunConfig config = SmallToyRun(/*seed=*/1, /*steps=*/600, "serial");
+  const Serial serial = RunSerial(config, dir.path());
+  const replay::Table& table = serial.run->replay().table();
+  const int64_t ls = config.replay().learning_starts();
+  ASSERT_EQ(table.size(), 600u);
+  bool found = false;
+  for (const replay::ColumnView& column : table.Columns()) {
+    if (column.name == "policy_version") {
+      found = true;
+      for (int64_t t = 0; t < 600; ++t) {
+        uint64_t version = 0;
+        std::memcpy(&version, column.data + t * column.row_bytes, sizeof(version));
+        ASSERT_EQ(version, static_cast<uint64_t>(std::max<int64_t>(0, t - ls))) << "step " << t;
+      }
+    }
+  }
+  EXPECT_TRUE(found) << "the table has no policy_version column";
+  // Update k's batch reported ls + k steps collected: the last one, T.
+  EXPECT_EQ(serial.run->learner().env_steps(), 600u);
+  EXPECT_EQ(serial.run->replay().limiter().served(), 300u);
+}
+
+// A debugger sees one thread: `unthrottle run --set mode="serial"` as a child process, its
+// /proc/<pid>/task counted over and over from its first progress line ("[run] steps ...",
+// printed by the run's own loop) to its last ("run complete"). Before the run, while the
+// libraries load, LibTorch's OpenBLAS has a pool of its own, which the run ends.
+TEST(SerialMode, ARunIsOneThread) {
+  TempDir dir("serial-thread");
+  const fs::path cli = fs::read_symlink("/proc/self/exe").parent_path() / "unthrottle";
+  ChildProcess child({cli.string(), "run", "--run-dir", (dir.path() / "run").string(), "--set",
+                      "mode=\"serial\"", "--set", "total_steps=6000", "--set",
+                      "replay.learning_starts=300", "--set", "eval.eval_every=500", "--set",
+                      "sac.hidden=[32, 32]", "--set", "sac.batch_size=64"});
+  const pid_t pid = child.pid();
+  ASSERT_GT(pid, 0);
+  const fs::path tasks = fs::path("/proc") / std::to_string(pid) / "task";
+  bool running = false, complete = false;
+  size_t most = 0, samples = 0;
+  std::optional<int> status;
+  while (!(status = child.Wait(std::chrono::milliseconds(0)))) {
+    if (std::optional<std::string> line = child.ReadLine(std::chrono::milliseconds(2))) {
+      if (line->rfind("[run] steps", 0) == 0) running = true;
+      if (line->rfind("run complete", 0) == 0) complete = true;
+    }
+    if (!running || complete) continue;
+    std::error_code error;
+    size_t threads = 0;
+    for (auto it = fs::directory_iterator(tasks, error); !error && it != fs::directory_iterator();
+         it.increment(error))
+      ++threads;
+    if (error) continue;
+    most = std::max(most, threads);
+    ++samples;
+  }
+  EXPECT_EQ(*status, 0);
+  EXPECT_GT(samples, 20u) << "too few counts while the run ran";
+  EXPECT_EQ(most, 1u);
+  // The run went through the launcher's serial dispatch and finished.
+  EXPECT_NE(ReadFile(dir.path() / "run" / "curve.csv").find("\n6000,"), std::string::npos);
+  EXPECT_NE(ReadFile(dir.path() / "run" / "run_info.txt").find("serial mode runs on one thread"),
+            std::string::npos);
+}
+
+TEST(SerialMode, RefusesSettingsThatAreNotLockstepNamingTheSetting) {
+  const std::vector<std::pair<std::string, std::string>> refused = {
+      {"actor.num_actors=2", "actor.num_actors"},
+      {"replay.updates_per_step=0.5", "replay.updates_per_step"},
+      {"replay.max_step_lead=4", "replay.max_step_lead"},
+      {"actor.max_weight_lag=2", "actor.max_weight_lag"}};
+  for (const auto& [override_text, field] : refused) {
+    config::RunConfig config;
+    try {
+      ApplyOverrides({"mode=\"serial\"", override_text}, config);
+      ADD_FAILURE() << override_text << " was accepted in serial mode";
+    } catch (const ConfigError& error) {
+      EXPECT_NE(std::string(error.what()).find(field + ": must be"), std::string::npos)
+          << error.what();
+      EXPECT_NE(std::string(error.what()).find("serial mode"), std::string::npos) << error.what();
+    }
+    // The same settings are fine in the distributed modes.
+    config::RunConfig embedded;
+    EXPECT_NO_THROW(ApplyOverrides({override_text}, embedded)) << override_text;
+  }
+}
+
+}  // namespace
+}  // namespace unthrottle::deploy
