@@ -1,15 +1,17 @@
-// End-to-end throughput of a toy run on the real distributed system: lockstep (one update per
-// step, the published protocol) and free-running with 1 and 2 actors, each beside the bare
-// cost of the learner's update measured in the same process, so the overhead of the
-// distributed path is visible.
+// End-to-end throughput of a toy run on the real distributed system: per arm (the toy study's
+// baseline, gated and ungated), the bare cost of the learner's update, serial mode (the same
+// lockstep run as one loop on one thread, deploy/serial_host.h) and lockstep over DDS, all
+// measured in the same process, so that lockstep minus serial is the cost of the distributed
+// pipeline per step; then free-running with 1 and 2 actors (baseline arm).
+
+#include <unistd.h>
 
 #include <CLI/CLI.hpp>
-
 #include <chrono>
 #include <cstdlib>
-#include <unistd.h>
 #include <iomanip>
 #include <iostream>
+#include <optional>
 #include <thread>
 #include <vector>
 
@@ -18,8 +20,10 @@
 #include "deploy/launcher.h"
 #include "learner/backend.h"
 #include "learner/blas_info.h"
+#include "proto/unthrottle/stats_keys.h"
 #include "proto/wire/pubsub.h"
 #include "proto/wire/topics.h"
+#include "tools/study/arms.h"
 
 namespace {
 
@@ -40,8 +44,8 @@ double BareUpdatesPerSecond(const config::SacConfig& sac, int updates) {
   fill(action, batch * act_dim, -1, 1);
   fill(reward, batch, -2, 0);
   fill(next_obs, batch * obs_dim, -1, 1);
-  learner::BatchView view{batch, obs.data(), action.data(), reward.data(), next_obs.data(),
-                          terminated.data(), blame.data()};
+  learner::BatchView view{batch,           obs.data(),        action.data(), reward.data(),
+                          next_obs.data(), terminated.data(), blame.data()};
   for (int i = 0; i < 20; ++i) backend->Update(view);
   const auto started = Clock::now();
   for (int i = 0; i < updates; ++i) backend->Update(view);
@@ -53,6 +57,7 @@ struct Scenario {
   int actors;
   int64_t lead;
   int64_t lag;
+  std::string mode = "embedded";
 };
 
 struct Measured {
@@ -61,7 +66,7 @@ struct Measured {
   double ratio = 0;         // updates per step, measured by the replay
 };
 
-Measured RunScenario(const Scenario& scenario, const std::string& backend, int64_t steps) {
+Measured RunScenario(const Scenario& scenario, const config::SacConfig& sac, int64_t steps) {
   config::RunConfig config;
   config.set_run_id("bench-e2e-" + scenario.name + "-" + std::to_string(getpid()));
   config.set_seed(1);
@@ -75,14 +80,20 @@ Measured RunScenario(const Scenario& scenario, const std::string& backend, int64
   config.mutable_actor()->set_max_weight_lag(scenario.lag);
   config.mutable_actor()->set_flush_transitions(scenario.lead > 1 ? 16 : 1);
   config.mutable_eval()->set_eval_every(steps);
-  config.mutable_sac()->set_backend(backend);
+  config.set_mode(scenario.mode);
+  *config.mutable_sac() = sac;
 
   // Watch the run's stats from a participant of its own (same run id: same tag and partition).
-  wire::ParticipantOptions watch_options;
-  watch_options.run_id = config.run_id();
-  watch_options.sender = "bench";
-  wire::Participant watcher(watch_options);
-  wire::Subscriber<msg::Stats> stats(watcher, wire::kStatsTopic);
+  // Serial mode has nothing on DDS to watch, and the bench adds no participant to it.
+  std::optional<wire::Participant> watcher;
+  std::optional<wire::Subscriber<msg::Stats>> published;
+  if (scenario.mode != "serial") {
+    wire::ParticipantOptions watch_options;
+    watch_options.run_id = config.run_id();
+    watch_options.sender = "bench";
+    watcher.emplace(watch_options);
+    published.emplace(*watcher, wire::kStatsTopic);
+  }
 
   deploy::LaunchOptions options;
   options.config = config;
@@ -92,17 +103,24 @@ Measured RunScenario(const Scenario& scenario, const std::string& backend, int64
   measured.steps_per_s = steps / outcome.wall_s;
   double wait_sum = 0;
   int wait_count = 0;
-  while (auto received = stats.Poll()) {
+  while (published) {
+    auto received = published->Poll();
+    if (!received) break;
     const auto& values = received->message.values();
-    if (received->message.role() == "learner" && values.count("wait_frac") &&
-        values.at("updates_per_s") > 0) {
-      wait_sum += values.at("wait_frac");
+    if (received->message.role() == "learner" && values.count(stats::kWaitFrac) &&
+        values.at(stats::kUpdatesPerS) > 0) {
+      wait_sum += values.at(stats::kWaitFrac);
       ++wait_count;
     }
-    if (received->message.role() == "replay" && values.count("measured_ratio"))
-      measured.ratio = values.at("measured_ratio");
   }
-  measured.learner_busy = wait_count ? 1.0 - wait_sum / wait_count : 0;
+  // A serial run never waits: its one loop updates as soon as a step allows it.
+  measured.learner_busy = scenario.mode == "serial" ? 1.0
+                          : wait_count              ? 1.0 - wait_sum / wait_count
+                                                    : 0;
+  // Every role's last stats, as the launcher (or the serial loop) kept them.
+  const auto replay = outcome.final_stats.find("replay");
+  if (replay != outcome.final_stats.end() && replay->second.values().count(stats::kMeasuredRatio))
+    measured.ratio = replay->second.values().at(stats::kMeasuredRatio);
   return measured;
 }
 
@@ -116,20 +134,47 @@ int main(int argc, char** argv) {
   app.add_option("--backend", backend, "learner backend: torch | eigen")->capture_default_str();
   CLI11_PARSE(app, argc, argv);
 
-  std::cout << learner::FormatBlasInfo(learner::DescribeBlas()) << "\n";
+  std::cout << learner::FormatBlasInfo(learner::DescribeBlas()) << "\n\n";
+  std::cout << std::fixed;
+
+  // Per arm: the bare update, the same lockstep run serial and over DDS.
+  std::cout << "lockstep per arm (toy size: [64, 64], batch 256, " << backend << " backend)\n"
+            << std::left << std::setw(10) << "arm" << std::right << std::setw(16)
+            << "bare updates/s" << std::setw(16) << "serial steps/s" << std::setw(18)
+            << "lockstep steps/s" << std::setw(16) << "serial vs bare" << std::setw(20)
+            << "DDS cost us/step"
+            << "\n";
+  const Scenario serial{"serial", 1, 1, 0, "serial"};
+  const Scenario lockstep{"lockstep", 1, 1, 0};
+  for (const std::string arm : {"baseline", "gated", "ungated"}) {
+    config::SacConfig sac;
+    sac.set_backend(backend);
+    study::ApplyArm(arm, sac);
+    const double bare = BareUpdatesPerSecond(sac, 2000);
+    const Measured one_loop = RunScenario(serial, sac, steps);
+    const Measured dds = RunScenario(lockstep, sac, steps);
+    // Time per step of the distributed run beyond the serial one: the pipeline's cost.
+    const double pipeline_us = 1e6 / dds.steps_per_s - 1e6 / one_loop.steps_per_s;
+    std::cout << std::left << std::setw(10) << arm << std::right << std::setw(16)
+              << std::setprecision(0) << bare << std::setw(16) << one_loop.steps_per_s
+              << std::setw(18) << dds.steps_per_s << std::setw(15) << std::setprecision(2)
+              << one_loop.steps_per_s / bare << "x" << std::setw(20) << std::setprecision(0)
+              << pipeline_us << "\n";
+  }
+
   config::SacConfig sac;
   sac.set_backend(backend);
   const double bare = BareUpdatesPerSecond(sac, 2000);
-  std::cout << "bare " << backend << " update, toy size ([64, 64], batch 256): " << std::fixed
-            << std::setprecision(0) << bare << " updates/s\n\n";
-
-  const std::vector<Scenario> scenarios = {
-      {"lockstep", 1, 1, 0}, {"free-1-actor", 1, 256, 8}, {"free-2-actors", 2, 256, 8}};
+  std::cout << "\nfree-running (baseline arm; bare update " << std::setprecision(0) << bare
+            << " updates/s)\n";
+  const std::vector<Scenario> scenarios = {{"free-1-actor", 1, 256, 8},
+                                           {"free-2-actors", 2, 256, 8}};
   std::cout << std::left << std::setw(16) << "scenario" << std::right << std::setw(12) << "steps/s"
             << std::setw(16) << "vs bare update" << std::setw(15) << "learner busy" << std::setw(14)
-            << "ratio" << "\n";
+            << "ratio"
+            << "\n";
   for (const auto& scenario : scenarios) {
-    const Measured m = RunScenario(scenario, backend, steps);
+    const Measured m = RunScenario(scenario, sac, steps);
     // Before learning starts there is no update; the share is over the whole run.
     std::cout << std::left << std::setw(16) << scenario.name << std::right << std::setw(12)
               << std::setprecision(0) << m.steps_per_s << std::setw(15) << std::setprecision(2)
@@ -137,7 +182,8 @@ int main(int argc, char** argv) {
               << 100 * m.learner_busy << "%" << std::setw(14) << std::setprecision(3) << m.ratio
               << "\n";
   }
-  std::cout << "\n(" << steps << " steps per scenario, learning_starts 1000, one update per step; "
-            << "'vs bare update' = end-to-end steps/s over the bare updates/s)\n";
+  std::cout << "\n(" << steps << " steps per run, learning_starts 1000, one update per step in "
+            << "lockstep; 'serial vs bare' = serial steps/s over the bare updates/s; 'DDS cost' "
+            << "= 1/lockstep - 1/serial per step: what the distributed pipeline adds)\n";
   return 0;
 }
