@@ -147,6 +147,16 @@ std::vector<Case> Cases() {
   ungated.mutable_sac()->set_checkpoint_every(250);
   cases.push_back({"toy_ungated", ungated, 5});
 
+  // Two environments (warm-up steps both at once), and the reference backend.
+  config::RunConfig two_envs = ToyArm(/*bypass=*/true, 0.9, 0.001);
+  two_envs.mutable_actor()->set_envs_per_actor(2);
+  cases.push_back({"toy_two_envs", two_envs, 3});
+  config::RunConfig torch = ToyArm(/*bypass=*/true, 0.9, 0.001);
+  torch.set_total_steps(700);
+  torch.mutable_sac()->set_backend("torch");
+  // 400 and the final 700.
+  cases.push_back({"toy_torch", torch, 2});
+
   config::RunConfig pendulum = SmallToyRun(/*seed=*/2, /*steps=*/800, "serial");
   pendulum.mutable_env()->set_name("pendulum");
   cases.push_back({"pendulum", pendulum, 2});
