@@ -4,6 +4,7 @@
 // measured in the same process, so that lockstep minus serial is the cost of the distributed
 // pipeline per step; then free-running with 1 and 2 actors (baseline arm).
 
+#include <sys/resource.h>
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
@@ -60,10 +61,19 @@ struct Scenario {
   std::string mode = "embedded";
 };
 
+// User and system time of this process, every thread (and every role of an embedded run) in.
+double ProcessCpuSeconds() {
+  rusage usage{};
+  getrusage(RUSAGE_SELF, &usage);
+  const auto seconds = [](const timeval& time) { return time.tv_sec + 1e-6 * time.tv_usec; };
+  return seconds(usage.ru_utime) + seconds(usage.ru_stime);
+}
+
 struct Measured {
   double steps_per_s = 0;
-  double learner_busy = 0;  // share of the learner's time spent not waiting for batches
-  double ratio = 0;         // updates per step, measured by the replay
+  double cpu_us_per_step = 0;  // CPU time of the whole run (all its threads) per step
+  double learner_busy = 0;     // share of the learner's time spent not waiting for batches
+  double ratio = 0;            // updates per step, measured by the replay
 };
 
 Measured RunScenario(const Scenario& scenario, const config::SacConfig& sac, int64_t steps) {
@@ -97,10 +107,12 @@ Measured RunScenario(const Scenario& scenario, const config::SacConfig& sac, int
 
   deploy::LaunchOptions options;
   options.config = config;
+  const double cpu_before = ProcessCpuSeconds();
   const auto outcome = deploy::LaunchRun(options);
 
   Measured measured;
   measured.steps_per_s = steps / outcome.wall_s;
+  measured.cpu_us_per_step = 1e6 * (ProcessCpuSeconds() - cpu_before) / steps;
   double wait_sum = 0;
   int wait_count = 0;
   while (published) {
@@ -141,8 +153,9 @@ int main(int argc, char** argv) {
   std::cout << "lockstep per arm (toy size: [64, 64], batch 256, " << backend << " backend)\n"
             << std::left << std::setw(10) << "arm" << std::right << std::setw(16)
             << "bare updates/s" << std::setw(16) << "serial steps/s" << std::setw(18)
-            << "lockstep steps/s" << std::setw(16) << "serial vs bare" << std::setw(20)
-            << "DDS cost us/step"
+            << "lockstep steps/s" << std::setw(16) << "serial vs bare" << std::setw(18)
+            << "DDS wall us/step" << std::setw(20) << "serial cpu us/step" << std::setw(17)
+            << "DDS cpu us/step"
             << "\n";
   const Scenario serial{"serial", 1, 1, 0, "serial"};
   const Scenario lockstep{"lockstep", 1, 1, 0};
@@ -153,13 +166,15 @@ int main(int argc, char** argv) {
     const double bare = BareUpdatesPerSecond(sac, 2000);
     const Measured one_loop = RunScenario(serial, sac, steps);
     const Measured dds = RunScenario(lockstep, sac, steps);
-    // Time per step of the distributed run beyond the serial one: the pipeline's cost.
+    // What the distributed run costs per step beyond the serial one: the pipeline, in wall
+    // time and in CPU time (which a busy machine disturbs less).
     const double pipeline_us = 1e6 / dds.steps_per_s - 1e6 / one_loop.steps_per_s;
     std::cout << std::left << std::setw(10) << arm << std::right << std::setw(16)
               << std::setprecision(0) << bare << std::setw(16) << one_loop.steps_per_s
               << std::setw(18) << dds.steps_per_s << std::setw(15) << std::setprecision(2)
-              << one_loop.steps_per_s / bare << "x" << std::setw(20) << std::setprecision(0)
-              << pipeline_us << "\n";
+              << one_loop.steps_per_s / bare << "x" << std::setw(18) << std::setprecision(0)
+              << pipeline_us << std::setw(20) << one_loop.cpu_us_per_step << std::setw(17)
+              << dds.cpu_us_per_step - one_loop.cpu_us_per_step << "\n";
   }
 
   config::SacConfig sac;
@@ -183,7 +198,8 @@ int main(int argc, char** argv) {
               << "\n";
   }
   std::cout << "\n(" << steps << " steps per run, learning_starts 1000, one update per step in "
-            << "lockstep; 'serial vs bare' = serial steps/s over the bare updates/s; 'DDS cost' "
-            << "= 1/lockstep - 1/serial per step: what the distributed pipeline adds)\n";
+            << "lockstep; 'serial vs bare' = serial steps/s over the bare updates/s; 'DDS wall' "
+            << "= 1/lockstep - 1/serial per step and 'DDS cpu' the same in CPU time of all "
+            << "threads: what the distributed pipeline adds)\n";
   return 0;
 }
