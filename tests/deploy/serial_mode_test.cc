@@ -266,6 +266,39 @@ TEST(SerialMode, ARunIsOneThread) {
             std::string::npos);
 }
 
+// Through the launcher: an interrupt ends a serial run with the learner's checkpoint of the
+// updates done, neither completed nor suspended, and --resume refuses the folder.
+TEST(SerialMode, InterruptEndsTheRunWithACheckpointAndResumeRefusesIt) {
+  TempDir dir("serial-interrupt");
+  std::atomic<bool> interrupt{false};
+  LaunchOptions options;
+  options.config = SmallToyRun(/*seed=*/1, /*steps=*/5000, "serial");
+  options.run_dir = dir.path();
+  options.interrupt = &interrupt;
+  options.on_progress = [&](const RunProgress& progress) {
+    if (progress.last_eval) interrupt = true;
+  };
+  const RunOutcome outcome = LaunchRun(options);
+  EXPECT_FALSE(outcome.completed);
+  EXPECT_FALSE(outcome.suspended);
+  ASSERT_EQ(outcome.curve.size(), 1u);
+  EXPECT_EQ(outcome.curve[0].env_step(), 400u);
+  const std::optional<fs::path> checkpoint = learner::NewestCheckpoint(dir.path());
+  ASSERT_TRUE(checkpoint.has_value());
+  // Interrupted in the pass that evaluated step 400 (after update 100).
+  EXPECT_EQ(learner::ReadCheckpointFile(*checkpoint).updates(), 100u);
+
+  LaunchOptions resume;
+  resume.resume = true;
+  resume.run_dir = dir.path();
+  try {
+    LaunchRun(resume);
+    ADD_FAILURE() << "a serial run was resumed";
+  } catch (const ConfigError& error) {
+    EXPECT_NE(std::string(error.what()).find("not resumable"), std::string::npos) << error.what();
+  }
+}
+
 TEST(SerialMode, RefusesSettingsThatAreNotLockstepNamingTheSetting) {
   const std::vector<std::pair<std::string, std::string>> refused = {
       {"actor.num_actors=2", "actor.num_actors"},
