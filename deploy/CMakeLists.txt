@@ -1,10 +1,10 @@
 # The launcher (one run, a sweep), the evaluator role, DDS profiles and the set-up script.
-execute_process(COMMAND git -C ${CMAKE_SOURCE_DIR} rev-parse --short HEAD
-                OUTPUT_VARIABLE UNTHROTTLE_GIT_COMMIT OUTPUT_STRIP_TRAILING_WHITESPACE
-                ERROR_QUIET)
-if(NOT UNTHROTTLE_GIT_COMMIT)
-  set(UNTHROTTLE_GIT_COMMIT "unknown")
-endif()
+# The commit a run's binary was built from (run_info.txt), refreshed at every build.
+add_custom_target(unthrottle_git_commit
+  COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${CMAKE_SOURCE_DIR}
+          -DOUTPUT=${CMAKE_CURRENT_BINARY_DIR}/git_commit.h -P ${CMAKE_CURRENT_SOURCE_DIR}/git_commit.cmake
+  BYPRODUCTS ${CMAKE_CURRENT_BINARY_DIR}/git_commit.h
+  COMMENT "Reading the git commit")
 
 add_library(unthrottle_evaluator STATIC curve_file.cc snapshot_evaluation.cc evaluator_service.cc)
 target_link_libraries(unthrottle_evaluator PUBLIC unthrottle_actors unthrottle_common)
@@ -24,6 +24,7 @@ add_library(unthrottle_deploy STATIC
 target_link_libraries(unthrottle_deploy PUBLIC
   unthrottle_evaluator unthrottle_actors unthrottle_replay unthrottle_learner unthrottle_common
   unthrottle_tensorboard)
-target_compile_definitions(unthrottle_deploy PRIVATE
-  UNTHROTTLE_VERSION="${PROJECT_VERSION}" UNTHROTTLE_GIT_COMMIT="${UNTHROTTLE_GIT_COMMIT}")
+target_compile_definitions(unthrottle_deploy PRIVATE UNTHROTTLE_VERSION="${PROJECT_VERSION}")
+add_dependencies(unthrottle_deploy unthrottle_git_commit)
+target_include_directories(unthrottle_deploy PRIVATE ${CMAKE_CURRENT_BINARY_DIR})
 target_compile_options(unthrottle_deploy PRIVATE ${UNTHROTTLE_THREAD_SAFETY})

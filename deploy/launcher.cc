@@ -406,6 +406,8 @@ RunOutcome LaunchRun(const LaunchOptions& options) {
       config.mode() == "process" ? MakeProcessHost(setup) : MakeEmbeddedHost(setup);
   launch.Run(*host);
   outcome.wall_s = Seconds(Clock::now() - started);
+  if (outcome.completed || outcome.suspended)
+    NoteLaunchEnd(outcome.run_dir, outcome.wall_s, outcome.completed ? "completed" : "suspended");
   return outcome;
 }
 

@@ -10,12 +10,14 @@
 #include <chrono>
 #include <ctime>
 #include <fstream>
+#include <iomanip>
 #include <sstream>
 
 #include "actors/actor_state_file.h"
 #include "actors/env.h"
 #include "common/run_config.h"
 #include "deploy/curve_file.h"
+#include "git_commit.h"  // generated: deploy/git_commit.cmake
 #include "learner/checkpoint_file.h"
 #include "replay/snapshot.h"
 
@@ -125,11 +127,17 @@ config::RunConfig LoadRunForResume(const std::filesystem::path& run_dir) {
     throw std::runtime_error(run_dir.string() +
                              ": nothing to resume from (no learner checkpoint, no complete "
                              "replay snapshot)");
-  for (const msg::EvalResult& row : ReadCurve(run_dir / "curve.csv").rows)
-    if (row.final())
-      throw std::runtime_error(run_dir.string() + ": run " + config.run_id() +
-                               " is complete (its curve has the final evaluation)");
+  if (FinalEvaluation(run_dir))
+    throw std::runtime_error(run_dir.string() + ": run " + config.run_id() +
+                             " is complete (its curve has the final evaluation)");
   return config;
+}
+
+std::optional<msg::EvalResult> FinalEvaluation(const std::filesystem::path& run_dir) {
+  const Curve curve = ReadCurve(run_dir / "curve.csv");
+  for (auto row = curve.rows.rbegin(); row != curve.rows.rend(); ++row)
+    if (row->final()) return *row;
+  return std::nullopt;
 }
 
 std::string DescribeResumeState(const config::RunConfig& config,
@@ -161,10 +169,34 @@ std::string DescribeResumeState(const config::RunConfig& config,
   return out.str();
 }
 
-void NoteResume(const std::filesystem::path& run_dir) {
+namespace {
+
+void AppendRunInfo(const std::filesystem::path& run_dir, const std::string& line) {
   std::ofstream out(run_dir / "run_info.txt", std::ios::app);
-  out << "resumed: " << Timestamp("%Y-%m-%dT%H:%M:%S%z") << "\n";
+  out << line << "\n";
   if (!out) throw std::runtime_error((run_dir / "run_info.txt").string() + ": cannot write");
+}
+
+constexpr char kLaunchWallKey[] = "launch_wall_s: ";
+
+}  // namespace
+
+void NoteResume(const std::filesystem::path& run_dir) {
+  AppendRunInfo(run_dir, "resumed: " + Timestamp("%Y-%m-%dT%H:%M:%S%z"));
+}
+
+void NoteLaunchEnd(const std::filesystem::path& run_dir, double wall_s, const std::string& how) {
+  std::ostringstream line;
+  line << kLaunchWallKey << std::fixed << std::setprecision(1) << wall_s << " " << how;
+  AppendRunInfo(run_dir, line.str());
+}
+
+double RecordedWallSeconds(const std::filesystem::path& run_dir) {
+  std::ifstream in(run_dir / "run_info.txt");
+  double total = 0;
+  for (std::string line; std::getline(in, line);)
+    if (line.rfind(kLaunchWallKey, 0) == 0) total += std::stod(line.substr(sizeof(kLaunchWallKey) - 1));
+  return total;
 }
 
 }  // namespace unthrottle::deploy

@@ -27,9 +27,11 @@
 // what a newer one did, and actors send again or re-collect what the replay lacks.
 
 #include <filesystem>
+#include <optional>
 #include <string>
 
 #include "unthrottle/config.pb.h"
+#include "unthrottle/messages.pb.h"
 
 namespace unthrottle::deploy {
 
@@ -55,6 +57,10 @@ void PrepareRunFolder(const config::RunConfig& resolved, const std::filesystem::
 // Throws ConfigError (config) or std::runtime_error (state) naming what is wrong.
 config::RunConfig LoadRunForResume(const std::filesystem::path& run_dir);
 
+// The final evaluation on <run_dir>/curve.csv, or nullopt when the run there has not finished
+// (or there is none).
+std::optional<msg::EvalResult> FinalEvaluation(const std::filesystem::path& run_dir);
+
 // The resume state in the folder, one line: the newest learner checkpoint, the newest
 // complete replay snapshot, each actor's saved state, the curve's rows.
 std::string DescribeResumeState(const config::RunConfig& config,
@@ -62,6 +68,13 @@ std::string DescribeResumeState(const config::RunConfig& config,
 
 // Appends "resumed: <time>" to run_info.txt.
 void NoteResume(const std::filesystem::path& run_dir);
+
+// Appends "launch_wall_s: <seconds> <how>" to run_info.txt when a launch of the run ends
+// (`how`: completed, suspended); a run resumed n times has n + 1 such lines.
+void NoteLaunchEnd(const std::filesystem::path& run_dir, double wall_s, const std::string& how);
+
+// The sum of the run's launch_wall_s lines: its wall time over every launch that ended.
+double RecordedWallSeconds(const std::filesystem::path& run_dir);
 
 // Versions of the project and its dependencies, one "name: version" per line.
 std::string VersionReport();

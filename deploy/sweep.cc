@@ -1,13 +1,20 @@
 #include "deploy/sweep.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <exception>
 #include <iomanip>
+#include <optional>
 #include <thread>
 
+#include <google/protobuf/util/message_differencer.h>
+
 #include "common/mutex.h"
+#include "common/run_config.h"
 #include "common/seconds.h"
+#include "deploy/curve_file.h"
+#include "deploy/run_folder.h"
 
 namespace unthrottle::deploy {
 namespace {
@@ -29,10 +36,56 @@ struct Shared {
   size_t next UNTHROTTLE_GUARDED_BY(mutex) = 0;  // the next run to start
   size_t done UNTHROTTLE_GUARDED_BY(mutex) = 0;
   std::vector<uint64_t> steps UNTHROTTLE_GUARDED_BY(mutex);  // per run, the latest progress
+  // Per run, its steps before this sweep (a completed run's budget, a resumed run's first
+  // progress), which the rate leaves out; nullopt until known.
+  std::vector<std::optional<uint64_t>> earlier_steps UNTHROTTLE_GUARDED_BY(mutex);
   std::vector<SweepResult> results UNTHROTTLE_GUARDED_BY(mutex);
   std::exception_ptr failure UNTHROTTLE_GUARDED_BY(mutex);  // the first run that failed
   std::string failed_label UNTHROTTLE_GUARDED_BY(mutex);
 };
+
+// What the run's folder holds of it: nothing yet, a run to continue, or the finished run.
+// Throws ConfigError when it holds a run of another configuration.
+SweepStart FindEarlierRun(const SweepRun& run, int jobs) {
+  const std::filesystem::path stored_path = run.run_dir / "config.txtpb";
+  if (!std::filesystem::exists(stored_path)) return SweepStart::kFresh;
+  config::RunConfig stored = LoadRunConfig(stored_path.string());
+  config::RunConfig wanted = ResolveRunConfig(run.config);
+  ResolveLearnerThreads(wanted, jobs);
+  // As PrepareRunFolder wrote it, every default set, so that a field left at its default
+  // equals one written out.
+  wanted = ParseRunConfig(FormatRunConfig(wanted), "the sweep's configuration");
+  for (config::RunConfig* config : {&stored, &wanted}) {
+    config->clear_run_id();
+    config->mutable_sac()->clear_num_threads();
+  }
+  std::string difference;
+  google::protobuf::util::MessageDifferencer differencer;
+  differencer.ReportDifferencesToString(&difference);
+  if (!differencer.Compare(stored, wanted)) {
+    while (!difference.empty() && difference.back() == '\n') difference.pop_back();
+    std::replace(difference.begin(), difference.end(), '\n', ';');
+    throw ConfigError(run.run_dir.string() + " holds a run of another configuration than \"" +
+                      run.label + "\" (its config.txtpb differs: " + difference +
+                      "); remove the folder or choose another study folder");
+  }
+  if (FinalEvaluation(run.run_dir)) return SweepStart::kCompleted;
+  try {
+    LoadRunForResume(run.run_dir);
+    return SweepStart::kResumed;
+  } catch (const std::exception&) {
+    return SweepStart::kFresh;  // started but nothing saved yet: PrepareRunFolder clears it
+  }
+}
+
+RunOutcome ReadCompletedRun(const SweepRun& run) {
+  RunOutcome outcome;
+  outcome.run_dir = run.run_dir;
+  outcome.run_id = LoadRunConfig((run.run_dir / "config.txtpb").string()).run_id();
+  outcome.curve = ReadCurve(run.run_dir / "curve.csv").rows;
+  outcome.completed = true;
+  return outcome;
+}
 
 }  // namespace
 
@@ -41,6 +94,7 @@ std::vector<SweepResult> RunSweep(const std::vector<SweepRun>& runs, const Sweep
   {
     MutexLock lock(shared.mutex);
     shared.steps.assign(runs.size(), 0);
+    shared.earlier_steps.assign(runs.size(), std::nullopt);
     shared.results.resize(runs.size());
   }
   uint64_t total_budget = 0;
@@ -65,12 +119,23 @@ std::vector<SweepResult> RunSweep(const std::vector<SweepRun>& runs, const Sweep
       launch.on_progress = [&, index](const RunProgress& progress) {
         MutexLock lock(shared.mutex);
         shared.steps[index] = progress.env_steps;
+        if (!shared.earlier_steps[index]) shared.earlier_steps[index] = progress.env_steps;
       };
       try {
-        RunOutcome outcome = LaunchRun(launch);
+        const SweepStart start = FindEarlierRun(runs[index], jobs);
+        launch.resume = start == SweepStart::kResumed;
+        {
+          MutexLock lock(shared.mutex);
+          if (start == SweepStart::kFresh) shared.earlier_steps[index] = 0;
+          if (start == SweepStart::kCompleted)
+            shared.earlier_steps[index] = runs[index].config.total_steps();
+        }
+        RunOutcome outcome =
+            start == SweepStart::kCompleted ? ReadCompletedRun(runs[index]) : LaunchRun(launch);
+        const double total_wall_s = RecordedWallSeconds(runs[index].run_dir);
         MutexLock lock(shared.mutex);
-        shared.steps[index] = runs[index].config.total_steps();
-        shared.results[index] = SweepResult{runs[index], std::move(outcome)};
+        if (outcome.completed) shared.steps[index] = runs[index].config.total_steps();
+        shared.results[index] = SweepResult{runs[index], std::move(outcome), start, total_wall_s};
         ++shared.done;
       } catch (...) {
         MutexLock lock(shared.mutex);
@@ -94,10 +159,13 @@ std::vector<SweepResult> RunSweep(const std::vector<SweepRun>& runs, const Sweep
     MutexLock lock(shared.mutex);
     const bool finished = shared.done == runs.size() || shared.failure || stop_all;
     if (options.progress && (finished || Clock::now() - last_line > std::chrono::seconds(5))) {
-      uint64_t collected = 0;
-      for (uint64_t s : shared.steps) collected += s;
+      uint64_t collected = 0, collected_here = 0;
+      for (size_t i = 0; i < runs.size(); ++i) {
+        collected += shared.steps[i];
+        collected_here += shared.steps[i] - std::min(shared.steps[i], shared.earlier_steps[i].value_or(shared.steps[i]));
+      }
       const double elapsed = Seconds(Clock::now() - started);
-      const double rate = elapsed > 0 ? collected / elapsed : 0;
+      const double rate = elapsed > 0 ? collected_here / elapsed : 0;
       const double left = rate > 0 ? (total_budget - collected) / rate : 0;
       *options.progress << "[study] runs " << shared.done << "/" << runs.size() << "  steps "
                         << collected << "/" << total_budget << "  " << std::fixed

@@ -103,7 +103,9 @@ TEST(DriveWarm, InterruptedWarmStageContinuesFromItsStateAndReportsItsHeldOutMet
   EXPECT_LE(summary.held_out().at("success_rate") + summary.held_out().at("collision_rate") +
                 summary.held_out().at("out_of_road_rate"),
             1.0);
-  const ckpt::Checkpoint checkpoint = learner::ReadCheckpointFile(summary.path());
+  // Relative to the folder, so that a warm folder can be moved or shipped.
+  EXPECT_EQ(summary.path(), "warm.ckpt");
+  const ckpt::Checkpoint checkpoint = learner::ReadCheckpointFile(warm / summary.path());
   EXPECT_EQ(checkpoint.log_alpha(), summary.log_alpha());
   EXPECT_NE(checkpoint.log_alpha(), 0.0) << "auto entropy moved alpha off its start";
   // A third time there is nothing to run: it reports the same checkpoint.

@@ -1,7 +1,6 @@
 #include "tools/cli/drive_study_command.h"
 
 #include <spdlog/spdlog.h>
-#include <unistd.h>
 
 #include <algorithm>
 #include <chrono>
@@ -31,14 +30,6 @@ namespace unthrottle::tools {
 namespace {
 
 constexpr double kProgressEvery_s = 30;
-
-// The final evaluation on a run's curve, or nullopt when the run has not finished.
-std::optional<msg::EvalResult> FinalEvaluation(const std::filesystem::path& run_dir) {
-  const Curve curve = deploy::ReadCurve(run_dir / "curve.csv");
-  for (auto row = curve.rows.rbegin(); row != curve.rows.rend(); ++row)
-    if (row->final()) return *row;
-  return std::nullopt;
-}
 
 // Whether `run_dir` holds a run that `unthrottle run --resume` can continue; says why not
 // when it holds one that cannot be.
@@ -72,20 +63,21 @@ std::function<void(const deploy::RunProgress&)> ProgressPrinter() {
   };
 }
 
-study::WarmCheckpoint SummarizeWarmRun(const std::filesystem::path& warm_dir) {
+void SummarizeWarmRun(const std::filesystem::path& warm_dir) {
   const std::filesystem::path run_dir = warm_dir / kWarmRunFolder;
   const config::RunConfig config = LoadRunConfig((run_dir / "config.txtpb").string());
-  const std::optional<msg::EvalResult> final_eval = FinalEvaluation(run_dir);
+  const std::optional<msg::EvalResult> final_eval = deploy::FinalEvaluation(run_dir);
   if (!final_eval)
     throw std::runtime_error(run_dir.string() + "/curve.csv has no final evaluation");
   const std::optional<std::filesystem::path> newest = learner::NewestCheckpoint(run_dir);
   if (!newest) throw std::runtime_error(run_dir.string() + "/checkpoints holds no checkpoint");
   const ckpt::Checkpoint checkpoint = learner::ReadCheckpointFile(*newest);
-  const std::filesystem::path copy = std::filesystem::absolute(warm_dir / kWarmCheckpointFile);
+  const std::filesystem::path copy = warm_dir / kWarmCheckpointFile;
   std::filesystem::copy_file(*newest, copy, std::filesystem::copy_options::overwrite_existing);
 
   study::WarmCheckpoint warm;
-  warm.set_path(copy.string());
+  // Relative, so that the folder can be moved or shipped (ReadWarmSummary).
+  warm.set_path(kWarmCheckpointFile);
   warm.set_log_alpha(checkpoint.log_alpha());
   warm.set_env_steps(static_cast<int64_t>(checkpoint.env_steps()));
   warm.set_traffic_density(config.env().drive().traffic_density());
@@ -93,7 +85,6 @@ study::WarmCheckpoint SummarizeWarmRun(const std::filesystem::path& warm_dir) {
   for (const auto& [name, value] : final_eval->metrics()) (*warm.mutable_held_out())[name] = value;
   for (int size : HiddenSizes(config.sac())) warm.add_hidden(size);
   study::WriteTextProto(warm_dir / kWarmSummaryFile, warm);
-  return warm;
 }
 
 std::string DescribeWarm(const study::WarmCheckpoint& warm) {
@@ -119,6 +110,23 @@ std::filesystem::path DefaultFinetuneConfig() {
   return std::filesystem::path(UNTHROTTLE_STUDY_CONFIG_DIR) / "drive_finetune.txtpb";
 }
 
+std::filesystem::path ShippedWarmFolder() { return UNTHROTTLE_SHIPPED_WARM_DIR; }
+
+study::WarmCheckpoint ReadWarmSummary(const std::filesystem::path& warm_dir) {
+  study::WarmCheckpoint warm;
+  study::ReadTextProto(warm_dir / kWarmSummaryFile,
+                       "the warm checkpoint's summary (run `unthrottle study drive-warm` first)",
+                       &warm);
+  const std::filesystem::path checkpoint = std::filesystem::path(warm.path()).is_absolute()
+                                               ? std::filesystem::path(warm.path())
+                                               : warm_dir / warm.path();
+  if (warm.path().empty() || !std::filesystem::is_regular_file(checkpoint))
+    throw std::runtime_error((warm_dir / kWarmSummaryFile).string() + ": its checkpoint \"" +
+                             checkpoint.string() + "\" is missing");
+  warm.set_path(checkpoint.lexically_normal().string());
+  return warm;
+}
+
 void AddDriveWarmOptions(CLI::App& command, DriveWarmOptions& options) {
   command.add_option("--out", options.out, "the warm stage's folder; run again to continue")
       ->capture_default_str();
@@ -134,8 +142,9 @@ void AddDriveWarmOptions(CLI::App& command, DriveWarmOptions& options) {
 }
 
 void AddDriveStudyOptions(CLI::App& command, DriveStudyOptions& options) {
-  command.add_option("--warm", options.warm, "the folder of `unthrottle study drive-warm`")
-      ->capture_default_str();
+  command.add_option("--warm", options.warm,
+                     "the folder of `unthrottle study drive-warm` (default: the shipped " +
+                         ShippedWarmFolder().string() + ")");
   command.add_option("--out", options.out, "study folder (default: studies/drive-<date>)");
   command.add_option(
       "--config", options.config,
@@ -213,7 +222,7 @@ int RunDriveWarmCommand(const DriveWarmOptions& options, const std::atomic<bool>
   if (!options.verbose) spdlog::set_level(spdlog::level::warn);
   const std::filesystem::path warm_dir = options.out;
   const std::filesystem::path run_dir = warm_dir / kWarmRunFolder;
-  if (!FinalEvaluation(run_dir)) {
+  if (!deploy::FinalEvaluation(run_dir)) {
     deploy::LaunchOptions launch;
     launch.run_dir = run_dir;
     launch.interrupt = &interrupt;
@@ -245,20 +254,17 @@ int RunDriveWarmCommand(const DriveWarmOptions& options, const std::atomic<bool>
       return 130;
     }
   }
-  const study::WarmCheckpoint warm = SummarizeWarmRun(warm_dir);
-  std::cout << DescribeWarm(warm) << "wrote " << (warm_dir / kWarmSummaryFile).string()
+  SummarizeWarmRun(warm_dir);
+  std::cout << DescribeWarm(ReadWarmSummary(warm_dir)) << "wrote " << (warm_dir / kWarmSummaryFile).string()
             << std::endl;
   return 0;
 }
 
 int RunDriveStudyCommand(DriveStudyOptions options, const std::atomic<bool>& interrupt) {
   if (!options.verbose) spdlog::set_level(spdlog::level::warn);
-  if (options.jobs <= 0)
-    options.jobs = static_cast<int>(std::max(1L, sysconf(_SC_NPROCESSORS_ONLN)));
-  study::WarmCheckpoint warm;
-  study::ReadTextProto(std::filesystem::path(options.warm) / kWarmSummaryFile,
-                       "the warm checkpoint's summary (run `unthrottle study drive-warm` first)",
-                       &warm);
+  if (options.jobs <= 0) options.jobs = MachineCores();
+  const study::WarmCheckpoint warm =
+      ReadWarmSummary(options.warm.empty() ? ShippedWarmFolder() : std::filesystem::path(options.warm));
   config::RunConfig base =
       LoadRunConfig(options.config.empty() ? DefaultFinetuneConfig().string() : options.config);
   if (options.steps > 0) base.set_total_steps(options.steps);

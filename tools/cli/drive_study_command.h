@@ -9,7 +9,8 @@
 // WarmCheckpoint: its alpha and its held-out success, return, collision and out-of-road
 // rates).
 //
-// `unthrottle study drive`: the fine-tuning arms from that checkpoint
+// `unthrottle study drive`: the fine-tuning arms from a warm checkpoint (by default the one
+// shipped in data/drive_warm, whose README says how it was made)
 // (tools/study/drive_finetune.txtpb: lockstep, one gradient step per environment step),
 // baseline and gated bypass paired by seed, in each setting "d<density>-<entropy>"
 // (default d0.3-auto, d0.3-off, d0.3-frozen, d0.1-frozen); evaluation at step 0 and every
@@ -34,6 +35,13 @@ inline constexpr char kWarmRunFolder[] = "run";
 // The checked-in defaults (tools/study/drive_warm.txtpb, drive_finetune.txtpb).
 std::filesystem::path DefaultWarmConfig();
 std::filesystem::path DefaultFinetuneConfig();
+// The warm checkpoint shipped with the project: data/drive_warm.
+std::filesystem::path ShippedWarmFolder();
+
+// Reads <warm_dir>/warm.txtpb; a relative `path` in it (the shipped one's) is taken relative
+// to warm_dir, so a warm folder can be moved. Throws std::runtime_error naming the file when
+// the summary or its checkpoint is missing.
+study::WarmCheckpoint ReadWarmSummary(const std::filesystem::path& warm_dir);
 
 struct DriveWarmOptions {
   std::string out = "studies/drive-warm";
@@ -45,7 +53,7 @@ struct DriveWarmOptions {
 };
 
 struct DriveStudyOptions {
-  std::string warm = "studies/drive-warm";  // the drive-warm folder
+  std::string warm;  // a drive-warm folder; empty: ShippedWarmFolder()
   std::string out;                          // default: studies/drive-<date>-<time>
   std::string config;                       // empty: DefaultFinetuneConfig()
   std::vector<std::string> settings = {"d0.3-auto", "d0.3-off", "d0.3-frozen", "d0.1-frozen"};

@@ -1,7 +1,6 @@
 #include "tools/cli/study_command.h"
 
 #include <spdlog/spdlog.h>
-#include <unistd.h>
 
 #include <chrono>
 #include <ctime>
@@ -46,10 +45,16 @@ std::string FormatSweepTiming(const std::vector<deploy::SweepResult>& results, d
   std::ostringstream timing;
   timing << "\nwall time of the study: " << std::fixed << std::setprecision(1) << wall_s << " s on "
          << jobs << " parallel runs\n";
-  for (const auto& result : results)
+  for (const auto& result : results) {
+    const double run_wall_s = std::max(result.total_wall_s, result.outcome.wall_s);
     timing << "  " << std::left << std::setw(28) << result.run.label << std::right << std::setw(8)
-           << std::setprecision(0) << result.run.config.total_steps() / std::max(1e-9, result.outcome.wall_s)
-           << " steps/s  (" << std::setprecision(1) << result.outcome.wall_s << " s)\n";
+           << std::setprecision(0) << result.run.config.total_steps() / std::max(1e-9, run_wall_s)
+           << " steps/s  (" << std::setprecision(1) << run_wall_s << " s"
+           << (result.start == deploy::SweepStart::kCompleted ? ", completed by an earlier invocation"
+               : result.start == deploy::SweepStart::kResumed ? ", over every launch: resumed"
+                                                               : "")
+           << ")\n";
+  }
   return timing.str();
 }
 
@@ -109,7 +114,7 @@ int RunStudyCommand(StudyOptions options, const std::atomic<bool>& interrupt) {
   }
   // Parallel runs' role logs interleave into noise; the progress lines say what matters.
   if (!options.verbose) spdlog::set_level(spdlog::level::warn);
-  if (options.jobs <= 0) options.jobs = static_cast<int>(std::max(1L, sysconf(_SC_NPROCESSORS_ONLN)));
+  if (options.jobs <= 0) options.jobs = MachineCores();
   const std::filesystem::path study_dir = options.out.empty() ? DefaultStudyDir(options.name) : options.out;
   std::filesystem::create_directories(study_dir / "runs");
 
