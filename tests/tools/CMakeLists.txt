@@ -22,6 +22,8 @@ gtest_discover_tests(study_command_test PROPERTIES TIMEOUT 600)
 # "drive" run through the launcher.
 add_executable(drive_study_test drive_study_test.cc)
 target_link_libraries(drive_study_test PRIVATE unthrottle_study unthrottle_deploy GTest::gtest_main)
+target_compile_definitions(drive_study_test PRIVATE
+  UNTHROTTLE_SHIPPED_WARM_DIR="${PROJECT_SOURCE_DIR}/data/drive_warm")
 add_dependencies(drive_study_test unthrottle unthrottle-actor unthrottle-replay
                  unthrottle-learner unthrottle-evaluator)
 gtest_discover_tests(drive_study_test PROPERTIES TIMEOUT 600)

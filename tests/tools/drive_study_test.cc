@@ -16,6 +16,7 @@
 #include <sstream>
 #include <thread>
 
+#include "deploy/curve_file.h"
 #include "deploy/launcher.h"
 #include "learner/checkpoint_file.h"
 #include "study_test_dir.h"
@@ -189,6 +190,42 @@ TEST(DriveStudy, TinyStudyWritesACompleteReportAndItsArmsStartFromTheWarmCheckpo
     } else {
       EXPECT_NE(log_alpha, summary.log_alpha()) << run;
     }
+  }
+}
+
+// The shipped warm checkpoint (data/drive_warm) is what `study drive` starts from when no
+// --warm is given; it loads, and each arm's step-0 evaluation (deterministic, the 50 held-out
+// scenarios at density 0.1, through the real evaluator) reproduces exactly the held-out
+// numbers stored beside it, which the warm run's own evaluator wrote during training.
+TEST(DriveStudy, StartsFromTheShippedWarmCheckpointAndReproducesItsStoredHeldOutEvaluation) {
+  TestDir dir;
+  const std::filesystem::path shipped = UNTHROTTLE_SHIPPED_WARM_DIR;
+  const WarmCheckpoint summary = ReadWarm(shipped);
+  const ckpt::Checkpoint checkpoint = learner::ReadCheckpointFile(shipped / summary.path());
+  EXPECT_EQ(checkpoint.log_alpha(), summary.log_alpha());
+  EXPECT_EQ(static_cast<int64_t>(checkpoint.env_steps()), summary.env_steps());
+  ASSERT_EQ(summary.eval_episodes(), 50);
+
+  const std::filesystem::path study = dir.path() / "study";
+  ASSERT_EQ(RunUnthrottle("study drive --out " + study.string() +
+                              " --settings d0.1-frozen --seeds 1 --steps 200 --eval-every 200"
+                              " --set replay.learning_starts=100",
+                          dir.path() / "study.log"),
+            0)
+      << Slurp(dir.path() / "study.log");
+  const std::string log = Slurp(dir.path() / "study.log");
+  EXPECT_NE(log.find("warm checkpoint " + (shipped / "warm.ckpt").lexically_normal().string()),
+            std::string::npos)
+      << "says which checkpoint it started from\n"
+      << log;
+  for (const char* run : {"d0.1-frozen-baseline-s1", "d0.1-frozen-bypass-s1"}) {
+    const Curve curve = deploy::ReadCurve(study / "runs" / run / "curve.csv");
+    ASSERT_FALSE(curve.rows.empty()) << run;
+    const msg::EvalResult& start = curve.rows.front();
+    ASSERT_EQ(start.env_step(), 0u) << run;
+    for (size_t m = 0; m < kDriveMetrics.size(); ++m)
+      EXPECT_EQ(start.metrics().at(kDriveMetrics[m]), summary.held_out().at(kDriveMetrics[m]))
+          << kDriveMetrics[m] << " of " << run;
   }
 }
 

@@ -1,15 +1,21 @@
 // `unthrottle study toy` as a user runs it: a small study (2 seeds, a few thousand steps)
-// through the real launcher produces a complete report, the CSV and the figures.
+// through the real launcher produces a complete report, the CSV and the figures; a study
+// interrupted and run again continues where it stopped.
 
 #include <gtest/gtest.h>
+#include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <chrono>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
+#include <thread>
 
 namespace {
+
+using namespace std::chrono_literals;
 
 std::string Slurp(const std::filesystem::path& path) {
   std::ifstream in(path);
@@ -18,9 +24,25 @@ std::string Slurp(const std::filesystem::path& path) {
   return text.str();
 }
 
+std::filesystem::path Unthrottle() {
+  return std::filesystem::read_symlink("/proc/self/exe").parent_path() / "unthrottle";
+}
+
+// Runs `unthrottle <args>` with its output in `log`; returns its exit status.
+int RunUnthrottle(const std::string& args, const std::filesystem::path& log) {
+  const std::string command = Unthrottle().string() + " " + args + " > " + log.string() + " 2>&1";
+  const int status = std::system(command.c_str());
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+size_t Count(const std::string& text, const std::string& what) {
+  size_t count = 0;
+  for (size_t at = text.find(what); at != std::string::npos; at = text.find(what, at + 1)) ++count;
+  return count;
+}
+
 TEST(StudyCommand, SmallToyStudyWritesReportCurvesAndFigures) {
-  const auto self = std::filesystem::read_symlink("/proc/self/exe");
-  const auto unthrottle = self.parent_path() / "unthrottle";
+  const auto unthrottle = Unthrottle();
   ASSERT_TRUE(std::filesystem::exists(unthrottle)) << unthrottle;
   const auto out = std::filesystem::temp_directory_path() / ("study-" + std::to_string(getpid()));
   std::filesystem::remove_all(out);
@@ -62,6 +84,66 @@ TEST(StudyCommand, SmallToyStudyWritesReportCurvesAndFigures) {
   }
   std::filesystem::remove_all(out);
   std::filesystem::remove(out.string() + ".log");
+}
+
+// A study cut by Ctrl-C and run again with the same command finishes what it had not, and
+// computes what the same study never stopped computes (lockstep resumes bit for bit); a third
+// time it runs nothing; with another budget it refuses the folder rather than mixing runs.
+TEST(StudyCommand, InterruptedStudyRunAgainContinuesWhereItStopped) {
+  const auto base = std::filesystem::temp_directory_path() / ("resumed-study-" + std::to_string(getpid()));
+  std::filesystem::remove_all(base);
+  std::filesystem::create_directories(base);
+  const auto args = [&](const std::string& out, int steps) {
+    return "study toy --seeds 1 --steps " + std::to_string(steps) +
+           " --eval-every 3000 --jobs 2 --out " + (base / out).string();
+  };
+  const std::string study = args("cut", 12000);
+
+  const pid_t child = fork();
+  ASSERT_GE(child, 0);
+  if (child == 0) {
+    const std::string command =
+        "exec " + Unthrottle().string() + " " + study + " > " + (base / "first.log").string() + " 2>&1";
+    execl("/bin/sh", "sh", "-c", command.c_str(), static_cast<char*>(nullptr));
+    _exit(127);
+  }
+  // Cut once the first run has evaluated at least once.
+  const auto first_curve = base / "cut" / "runs" / "baseline-s1" / "curve.csv";
+  const auto deadline = std::chrono::steady_clock::now() + 120s;
+  while (Count(Slurp(first_curve), "\n") < 2 && std::chrono::steady_clock::now() < deadline)
+    std::this_thread::sleep_for(20ms);
+  kill(child, SIGINT);
+  int status = 0;
+  ASSERT_EQ(waitpid(child, &status, 0), child);
+  const std::string first = Slurp(base / "first.log");
+  ASSERT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 130) << first;
+  ASSERT_FALSE(std::filesystem::exists(base / "cut" / "report.txt")) << first;
+
+  ASSERT_EQ(RunUnthrottle(study, base / "second.log"), 0) << Slurp(base / "second.log");
+  const std::string second = Slurp(base / "second.log");
+  EXPECT_GE(Count(second, "over every launch: resumed"), 1u) << second;
+  // Every run's wall time is recorded per launch, so the timing covers both invocations.
+  const std::string info = Slurp(base / "cut" / "runs" / "baseline-s1" / "run_info.txt");
+  EXPECT_EQ(Count(info, "launch_wall_s: "), 2u) << info;
+  EXPECT_EQ(Count(info, " suspended\n"), 1u) << info;
+
+  ASSERT_EQ(RunUnthrottle(args("whole", 12000), base / "whole.log"), 0) << Slurp(base / "whole.log");
+  EXPECT_EQ(Slurp(base / "cut" / "curves.csv"), Slurp(base / "whole" / "curves.csv"));
+
+  ASSERT_EQ(RunUnthrottle(study, base / "third.log"), 0) << Slurp(base / "third.log");
+  const std::string third = Slurp(base / "third.log");
+  EXPECT_EQ(Count(third, "completed by an earlier invocation"), 3u) << third;
+  EXPECT_EQ(Slurp(base / "cut" / "curves.csv"), Slurp(base / "whole" / "curves.csv"));
+
+  const std::string curves_before = Slurp(base / "cut" / "curves.csv");
+  EXPECT_NE(RunUnthrottle(args("cut", 15000), base / "other.log"), 0);
+  const std::string other = Slurp(base / "other.log");
+  EXPECT_NE(other.find("holds a run of another configuration"), std::string::npos) << other;
+  EXPECT_NE(other.find("total_steps: 12000 -> 15000"), std::string::npos) << other;
+  EXPECT_EQ(Slurp(base / "cut" / "runs" / "baseline-s1" / "run_info.txt"), info)
+      << "nothing of the stored run is touched";
+  EXPECT_EQ(Slurp(base / "cut" / "curves.csv"), curves_before);
+  std::filesystem::remove_all(base);
 }
 
 }  // namespace

@@ -10,6 +10,7 @@
 
 #include "common/run_config.h"
 #include "common/seconds.h"
+#include "deploy/curve_file.h"
 #include "deploy/sweep.h"
 #include "tools/study/arms.h"
 #include "tools/study/curves.h"
@@ -154,7 +155,9 @@ int RunStudyCommand(StudyOptions options, const std::atomic<bool>& interrupt) {
       complete = false;
       continue;
     }
-    for (const auto& eval : results[i].outcome.curve)
+    // From curve.csv (10 significant digits) rather than the outcome, so that a run read back
+    // or resumed by a later invocation gives the same points as one run whole.
+    for (const auto& eval : deploy::ReadCurve(results[i].outcome.run_dir / "curve.csv").rows)
       points.push_back(study::CurvePointFromEval(runs[i].config.seed(), run_arms[i], eval));
   }
   if (!complete) {
