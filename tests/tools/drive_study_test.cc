@@ -24,29 +24,12 @@
 #include "tools/study/drive_report.h"
 #include "tools/study/text_proto.h"
 #include "tools/study/training_stats.h"
+#include "unthrottle_cli.h"
 
 namespace unthrottle::study {
 namespace {
 
 using namespace std::chrono_literals;
-
-std::string Slurp(const std::filesystem::path& path) {
-  std::ifstream in(path);
-  std::stringstream text;
-  text << in.rdbuf();
-  return text.str();
-}
-
-std::filesystem::path Unthrottle() {
-  return std::filesystem::read_symlink("/proc/self/exe").parent_path() / "unthrottle";
-}
-
-// Runs `unthrottle <args>` with its output in `log`; returns its exit status.
-int RunUnthrottle(const std::string& args, const std::filesystem::path& log) {
-  const std::string command = Unthrottle().string() + " " + args + " > " + log.string() + " 2>&1";
-  const int status = std::system(command.c_str());
-  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-}
 
 // A warm stage small enough for a test: [32, 32], two free-running actors, episodes of at
 // most 300 steps, a checkpoint every 200 updates, two held-out episodes.
@@ -68,14 +51,8 @@ TEST(DriveWarm, InterruptedWarmStageContinuesFromItsStateAndReportsItsHeldOutMet
   const std::filesystem::path warm = dir.path() / "warm";
   const std::filesystem::path run = warm / "run";
   // First start, interrupted (SIGINT, as Ctrl-C) once the learner has written a checkpoint.
-  const pid_t child = fork();
+  const pid_t child = StartUnthrottle(WarmArgs(warm, 20000), dir.path() / "first.log");
   ASSERT_GE(child, 0);
-  if (child == 0) {
-    const std::string command = Unthrottle().string() + " " + WarmArgs(warm, 20000) + " > " +
-                                (dir.path() / "first.log").string() + " 2>&1";
-    execl("/bin/sh", "sh", "-c", ("exec " + command).c_str(), static_cast<char*>(nullptr));
-    _exit(127);
-  }
   const auto deadline = std::chrono::steady_clock::now() + 120s;
   while (!learner::NewestCheckpoint(run) && std::chrono::steady_clock::now() < deadline)
     std::this_thread::sleep_for(100ms);

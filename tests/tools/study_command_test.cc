@@ -13,27 +13,15 @@
 #include <sstream>
 #include <thread>
 
+#include "unthrottle_cli.h"
+
 namespace {
 
 using namespace std::chrono_literals;
-
-std::string Slurp(const std::filesystem::path& path) {
-  std::ifstream in(path);
-  std::stringstream text;
-  text << in.rdbuf();
-  return text.str();
-}
-
-std::filesystem::path Unthrottle() {
-  return std::filesystem::read_symlink("/proc/self/exe").parent_path() / "unthrottle";
-}
-
-// Runs `unthrottle <args>` with its output in `log`; returns its exit status.
-int RunUnthrottle(const std::string& args, const std::filesystem::path& log) {
-  const std::string command = Unthrottle().string() + " " + args + " > " + log.string() + " 2>&1";
-  const int status = std::system(command.c_str());
-  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-}
+using unthrottle::study::RunUnthrottle;
+using unthrottle::study::Slurp;
+using unthrottle::study::StartUnthrottle;
+using unthrottle::study::Unthrottle;
 
 size_t Count(const std::string& text, const std::string& what) {
   size_t count = 0;
@@ -56,12 +44,15 @@ TEST(StudyCommand, SmallToyStudyWritesReportCurvesAndFigures) {
 
   // 2 seeds x (baseline, gated, ungated), evaluations at 1000, 2000 and the final 2500.
   const std::string curves = Slurp(out / "curves.csv");
-  EXPECT_EQ(curves.rfind("seed,arm,step,return,reach_rate,mean_abs_action,sat_frac,p95_abs_action", 0), 0u);
+  EXPECT_EQ(
+      curves.rfind("seed,arm,step,return,reach_rate,mean_abs_action,sat_frac,p95_abs_action", 0),
+      0u);
   EXPECT_EQ(std::count(curves.begin(), curves.end(), '\n'), 1 + 2 * 3 * 3) << curves;
   const std::string report = Slurp(out / "report.txt");
   for (const char* expected : {"steps_to_threshold", "auc", "reached_threshold", "reach_rate",
                                "mean_abs_action", "sat_frac", "p95_abs_action", "gated", "ungated"})
-    EXPECT_NE(report.find(expected), std::string::npos) << "report lacks " << expected << "\n" << report;
+    EXPECT_NE(report.find(expected), std::string::npos) << "report lacks " << expected << "\n"
+                                                        << report;
   EXPECT_NE(log.find(report.substr(0, 40)), std::string::npos) << "the report is printed too";
   EXPECT_NE(log.find("wall time of the study"), std::string::npos) << log;
   for (const char* figure : {"figure_gated.png", "figure_ungated.png"}) {
@@ -73,8 +64,8 @@ TEST(StudyCommand, SmallToyStudyWritesReportCurvesAndFigures) {
   EXPECT_TRUE(std::filesystem::exists(out / "runs" / "gated-s1" / "run_info.txt"));
   // Each run its own TensorBoard run, so `tensorboard --logdir <study>` shows arms and seeds
   // apart.
-  for (const char* run : {"baseline-s1", "baseline-s2", "gated-s1", "gated-s2", "ungated-s1",
-                          "ungated-s2"}) {
+  for (const char* run :
+       {"baseline-s1", "baseline-s2", "gated-s1", "gated-s2", "ungated-s1", "ungated-s2"}) {
     const auto tb = out / "runs" / run / "tb";
     ASSERT_TRUE(std::filesystem::is_directory(tb)) << tb;
     EXPECT_EQ(std::distance(std::filesystem::directory_iterator(tb),
@@ -90,7 +81,8 @@ TEST(StudyCommand, SmallToyStudyWritesReportCurvesAndFigures) {
 // computes what the same study never stopped computes (lockstep resumes bit for bit); a third
 // time it runs nothing; with another budget it refuses the folder rather than mixing runs.
 TEST(StudyCommand, InterruptedStudyRunAgainContinuesWhereItStopped) {
-  const auto base = std::filesystem::temp_directory_path() / ("resumed-study-" + std::to_string(getpid()));
+  const auto base =
+      std::filesystem::temp_directory_path() / ("resumed-study-" + std::to_string(getpid()));
   std::filesystem::remove_all(base);
   std::filesystem::create_directories(base);
   const auto args = [&](const std::string& out, int steps) {
@@ -99,14 +91,8 @@ TEST(StudyCommand, InterruptedStudyRunAgainContinuesWhereItStopped) {
   };
   const std::string study = args("cut", 12000);
 
-  const pid_t child = fork();
+  const pid_t child = StartUnthrottle(study, base / "first.log");
   ASSERT_GE(child, 0);
-  if (child == 0) {
-    const std::string command =
-        "exec " + Unthrottle().string() + " " + study + " > " + (base / "first.log").string() + " 2>&1";
-    execl("/bin/sh", "sh", "-c", command.c_str(), static_cast<char*>(nullptr));
-    _exit(127);
-  }
   // Cut once the first run has evaluated at least once.
   const auto first_curve = base / "cut" / "runs" / "baseline-s1" / "curve.csv";
   const auto deadline = std::chrono::steady_clock::now() + 120s;
@@ -127,7 +113,8 @@ TEST(StudyCommand, InterruptedStudyRunAgainContinuesWhereItStopped) {
   EXPECT_EQ(Count(info, "launch_wall_s: "), 2u) << info;
   EXPECT_EQ(Count(info, " suspended\n"), 1u) << info;
 
-  ASSERT_EQ(RunUnthrottle(args("whole", 12000), base / "whole.log"), 0) << Slurp(base / "whole.log");
+  ASSERT_EQ(RunUnthrottle(args("whole", 12000), base / "whole.log"), 0)
+      << Slurp(base / "whole.log");
   EXPECT_EQ(Slurp(base / "cut" / "curves.csv"), Slurp(base / "whole" / "curves.csv"));
 
   ASSERT_EQ(RunUnthrottle(study, base / "third.log"), 0) << Slurp(base / "third.log");

@@ -17,6 +17,7 @@
 #include "common/run_config.h"
 #include "deploy/launcher.h"
 #include "tools/cli/drive_study_command.h"
+#include "tools/study/drive_plan.h"
 
 namespace {
 
@@ -75,9 +76,9 @@ int main(int argc, char** argv) {
   CLI11_PARSE(app, argc, argv);
   spdlog::set_level(spdlog::level::warn);
   try {
-    config::RunConfig arm = tools::DriveArmConfig(
+    config::RunConfig arm = study::DriveArmConfig(
         LoadRunConfig(tools::DefaultFinetuneConfig().string()),
-        tools::ParseDriveSetting("d0.3-auto", 20, 50), "bypass", /*seed=*/1, "", {});
+        study::ParseDriveSetting("d0.3-auto", 20, 50), "bypass", /*seed=*/1, "", {});
     // A fresh network: an update and an environment step cost the same whatever the weights.
     arm.mutable_sac()->clear_warm_start();
     arm.set_total_steps(arm_steps);

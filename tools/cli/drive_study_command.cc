@@ -20,6 +20,7 @@
 #include "tools/cli/study_command.h"
 #include "tools/study/arms.h"
 #include "tools/study/drive_curves.h"
+#include "tools/study/drive_plan.h"
 #include "tools/study/drive_report.h"
 #include "tools/study/report.h"
 #include "tools/study/text_file.h"
@@ -87,19 +88,6 @@ void SummarizeWarmRun(const std::filesystem::path& warm_dir) {
   study::WriteTextProto(warm_dir / kWarmSummaryFile, warm);
 }
 
-std::string DescribeWarm(const study::WarmCheckpoint& warm) {
-  std::ostringstream text;
-  text << "warm checkpoint " << warm.path() << ": " << warm.env_steps()
-       << " environment steps, alpha " << std::exp(warm.log_alpha()) << "\nheld out (density "
-       << warm.traffic_density() << ", " << warm.eval_episodes() << " episodes):";
-  for (int m = 0; m < study::kDriveOutcomeMetrics; ++m) {
-    const auto found = warm.held_out().find(study::kDriveMetrics[m]);
-    if (found != warm.held_out().end())
-      text << " " << study::kDriveMetrics[m] << " " << found->second;
-  }
-  return text.str() + "\n";
-}
-
 }  // namespace
 
 std::filesystem::path DefaultWarmConfig() {
@@ -111,21 +99,6 @@ std::filesystem::path DefaultFinetuneConfig() {
 }
 
 std::filesystem::path ShippedWarmFolder() { return UNTHROTTLE_SHIPPED_WARM_DIR; }
-
-study::WarmCheckpoint ReadWarmSummary(const std::filesystem::path& warm_dir) {
-  study::WarmCheckpoint warm;
-  study::ReadTextProto(warm_dir / kWarmSummaryFile,
-                       "the warm checkpoint's summary (run `unthrottle study drive-warm` first)",
-                       &warm);
-  const std::filesystem::path checkpoint = std::filesystem::path(warm.path()).is_absolute()
-                                               ? std::filesystem::path(warm.path())
-                                               : warm_dir / warm.path();
-  if (warm.path().empty() || !std::filesystem::is_regular_file(checkpoint))
-    throw std::runtime_error((warm_dir / kWarmSummaryFile).string() + ": its checkpoint \"" +
-                             checkpoint.string() + "\" is missing");
-  warm.set_path(checkpoint.lexically_normal().string());
-  return warm;
-}
 
 void AddDriveWarmOptions(CLI::App& command, DriveWarmOptions& options) {
   command.add_option("--out", options.out, "the warm stage's folder; run again to continue")
@@ -149,73 +122,34 @@ void AddDriveStudyOptions(CLI::App& command, DriveStudyOptions& options) {
   command.add_option(
       "--config", options.config,
       "the arms' base configuration (default: " + DefaultFinetuneConfig().string() + ")");
-  command.add_option("--settings", options.settings, "settings d<density>-<auto|off|frozen>")
+  command.add_option("--settings", options.plan.settings, "settings d<density>-<auto|off|frozen>")
       ->delimiter(',')
       ->capture_default_str();
-  command.add_option("--seeds", options.seeds, "paired seeds")
+  command.add_option("--seeds", options.plan.seeds, "paired seeds")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
-  command.add_option("--first-seed", options.first_seed, "first seed")->capture_default_str();
-  command.add_option("--steps", options.steps, "environment steps per arm (default: the config's)")
+  command.add_option("--first-seed", options.plan.first_seed, "first seed")->capture_default_str();
+  command
+      .add_option("--steps", options.plan.steps,
+                  "environment steps per arm (default: the config's)")
       ->check(CLI::PositiveNumber);
   command
-      .add_option("--eval-every", options.eval_every, "evaluation interval (default: the config's)")
+      .add_option("--eval-every", options.plan.eval_every,
+                  "evaluation interval (default: the config's)")
       ->check(CLI::PositiveNumber);
-  command.add_option("--eval-episodes", options.eval_episodes, "evaluation episodes")
+  command.add_option("--eval-episodes", options.plan.eval_episodes, "evaluation episodes")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
   command
-      .add_option("--frozen-eval-episodes", options.frozen_eval_episodes,
+      .add_option("--frozen-eval-episodes", options.plan.frozen_eval_episodes,
                   "evaluation episodes of the frozen settings")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
-  command.add_option("--last", options.last_evaluations, "evaluations the report's means take")
+  command
+      .add_option("--last", options.plan.last_evaluations, "evaluations the report's means take")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
-  AddSweepOptions(command, options.jobs, options.overrides, options.verbose);
-}
-
-study::DriveSetting ParseDriveSetting(const std::string& name, int episodes, int frozen_episodes) {
-  const size_t dash = name.find('-');
-  const std::string entropy = dash == std::string::npos ? "" : name.substr(dash + 1);
-  double density = -1;
-  if (name.size() > 1 && name[0] == 'd' && dash != std::string::npos) {
-    std::istringstream in(name.substr(1, dash - 1));
-    in >> density;
-    if (!in.eof() || in.fail()) density = -1;
-  }
-  if (density < 0 || (entropy != "auto" && entropy != "off" && entropy != "frozen"))
-    throw ConfigError("study drive: setting \"" + name +
-                      "\" is not d<traffic density>-<auto|off|frozen>, e.g. d0.3-frozen");
-  study::DriveSetting setting;
-  setting.set_name(name);
-  setting.set_traffic_density(density);
-  setting.set_entropy(entropy);
-  setting.set_eval_episodes(entropy == "frozen" ? frozen_episodes : episodes);
-  return setting;
-}
-
-config::RunConfig DriveArmConfig(const config::RunConfig& base, const study::DriveSetting& setting,
-                                 const std::string& arm, uint64_t seed,
-                                 const std::filesystem::path& warm_checkpoint,
-                                 const std::vector<std::string>& overrides) {
-  config::RunConfig config = base;
-  config.set_seed(seed);
-  config.clear_run_id();
-  auto& drive = *config.mutable_env()->mutable_drive();
-  drive.set_traffic_density(setting.traffic_density());
-  drive.set_eval_num_scenarios(setting.eval_episodes());
-  auto& sac = *config.mutable_sac();
-  sac.set_warm_start(warm_checkpoint.string());
-  sac.set_entropy(setting.entropy() == "off"      ? config::ENTROPY_OFF
-                  : setting.entropy() == "frozen" ? config::ENTROPY_FROZEN
-                                                  : config::ENTROPY_AUTO);
-  if ((arm != study::kDriveBaselineArm && arm != study::kDriveBypassArm) ||
-      !study::ApplyArm(arm, sac))
-    throw ConfigError("study drive: unknown arm \"" + arm + "\" (baseline, bypass)");
-  config.mutable_eval()->set_eval_at_start(true);
-  ApplyOverrides(overrides, config);
-  return config;
+  AddSweepOptions(command, options.jobs, options.plan.overrides, options.verbose);
 }
 
 int RunDriveWarmCommand(const DriveWarmOptions& options, const std::atomic<bool>& interrupt) {
@@ -255,60 +189,32 @@ int RunDriveWarmCommand(const DriveWarmOptions& options, const std::atomic<bool>
     }
   }
   SummarizeWarmRun(warm_dir);
-  std::cout << DescribeWarm(ReadWarmSummary(warm_dir)) << "wrote " << (warm_dir / kWarmSummaryFile).string()
-            << std::endl;
+  std::cout << study::DescribeWarm(study::ReadWarmSummary(warm_dir)) << "wrote "
+            << (warm_dir / kWarmSummaryFile).string() << std::endl;
   return 0;
 }
 
 int RunDriveStudyCommand(DriveStudyOptions options, const std::atomic<bool>& interrupt) {
   if (!options.verbose) spdlog::set_level(spdlog::level::warn);
   if (options.jobs <= 0) options.jobs = MachineCores();
-  const study::WarmCheckpoint warm =
-      ReadWarmSummary(options.warm.empty() ? ShippedWarmFolder() : std::filesystem::path(options.warm));
-  config::RunConfig base =
-      LoadRunConfig(options.config.empty() ? DefaultFinetuneConfig().string() : options.config);
-  if (options.steps > 0) base.set_total_steps(options.steps);
-  if (options.eval_every > 0) base.mutable_eval()->set_eval_every(options.eval_every);
-  // The arms continue the checkpoint's networks.
-  *base.mutable_sac()->mutable_hidden() = warm.hidden();
-
+  const study::WarmCheckpoint warm = study::ReadWarmSummary(
+      options.warm.empty() ? ShippedWarmFolder() : std::filesystem::path(options.warm));
   const std::filesystem::path study_dir =
       options.out.empty() ? DefaultStudyDir("drive") : options.out;
+  const study::DrivePlan plan = study::PlanDriveStudy(
+      LoadRunConfig(options.config.empty() ? DefaultFinetuneConfig().string() : options.config),
+      warm, options.plan, study_dir);
+
   std::filesystem::create_directories(study_dir / "runs");
-  study::DriveStudySpec spec;
-  spec.set_last_evaluations(options.last_evaluations);
-  *spec.mutable_warm() = warm;
+  study::SaveDriveStudySpec(study_dir / study::kDriveSpecFile, plan.spec);
   std::vector<deploy::SweepRun> runs;
-  struct Arm {
-    std::string setting, arm;
-  };
-  std::vector<Arm> run_arms;  // parallel to runs
-  for (const std::string& name : options.settings) {
-    const study::DriveSetting setting =
-        ParseDriveSetting(name, options.eval_episodes, options.frozen_eval_episodes);
-    *spec.add_settings() = setting;
-    for (int k = 0; k < options.seeds; ++k) {
-      const uint64_t seed = options.first_seed + k;
-      for (const char* arm : {study::kDriveBaselineArm, study::kDriveBypassArm}) {
-        deploy::SweepRun run;
-        run.label = name + " " + arm + " s" + std::to_string(seed);
-        run.config = DriveArmConfig(base, setting, arm, seed, warm.path(), options.overrides);
-        run.run_dir = study_dir / "runs" / (name + "-" + arm + "-s" + std::to_string(seed));
-        runs.push_back(std::move(run));
-        run_arms.push_back({name, arm});
-      }
-    }
-  }
-  const config::RunConfig& first = runs.front().config;
-  spec.set_budget(first.total_steps());
-  spec.set_eval_every(first.eval().eval_every());
-  spec.set_warm_up(first.replay().learning_starts());
-  study::SaveDriveStudySpec(study_dir / study::kDriveSpecFile, spec);
-  std::cout << "study drive: " << runs.size() << " runs (" << options.settings.size()
-            << " settings x " << options.seeds << " seeds x 2 arms, " << spec.budget()
-            << " steps, evaluation every " << spec.eval_every() << " and at 0), " << options.jobs
-            << " at a time, in " << study_dir.string() << "\n"
-            << DescribeWarm(warm) << std::flush;
+  for (const study::DriveArmRun& arm : plan.runs)
+    runs.push_back(deploy::SweepRun{arm.label, arm.config, arm.run_dir});
+  std::cout << "study drive: " << runs.size() << " runs (" << options.plan.settings.size()
+            << " settings x " << options.plan.seeds << " seeds x 2 arms, " << plan.spec.budget()
+            << " steps, evaluation every " << plan.spec.eval_every() << " and at 0), "
+            << options.jobs << " at a time, in " << study_dir.string() << "\n"
+            << study::DescribeWarm(warm) << std::flush;
 
   double wall_s = 0;
   const std::vector<deploy::SweepResult> results =
@@ -324,15 +230,16 @@ int RunDriveStudyCommand(DriveStudyOptions options, const std::atomic<bool>& int
   std::vector<study::DrivePoint> points;
   std::vector<study::TrainingValue> training;
   for (size_t i = 0; i < results.size(); ++i) {
-    const Arm& arm = run_arms[i];
-    const uint64_t seed = runs[i].config.seed();
+    const study::DriveArmRun& arm = plan.runs[i];
+    const uint64_t seed = arm.seed;
     const std::filesystem::path& run_dir = results[i].outcome.run_dir;
     // From curve.csv, as the warm summary's held-out metrics, so that equal evaluations read
     // back equal (10 significant digits, deploy/curve_file.h).
     for (const msg::EvalResult& eval : deploy::ReadCurve(run_dir / "curve.csv").rows)
       points.push_back(study::DrivePointFromEval(arm.setting, arm.arm, seed, eval));
-    const std::vector<study::TrainingValue> values = study::SummarizeTrainingStats(
-        run_dir / "stats.jsonl", spec.eval_every(), spec.budget(), arm.setting, arm.arm, seed);
+    const std::vector<study::TrainingValue> values =
+        study::SummarizeTrainingStats(run_dir / "stats.jsonl", plan.spec.eval_every(),
+                                      plan.spec.budget(), arm.setting, arm.arm, seed);
     training.insert(training.end(), values.begin(), values.end());
   }
   study::WriteDriveCurves(study_dir / study::kDriveCurvesFile, points);

@@ -15,7 +15,8 @@
 // baseline and gated bypass paired by seed, in each setting "d<density>-<entropy>"
 // (default d0.3-auto, d0.3-off, d0.3-frozen, d0.1-frozen); evaluation at step 0 and every
 // eval_every steps on the held-out block, 20 episodes (50 for the frozen settings); then the
-// report (tools/study/drive_report.h), curves.csv, training.csv and the figures.
+// report (tools/study/drive_report.h), curves.csv, training.csv and the figures. The design
+// (which runs, configured how) is tools/study/drive_plan.h; this file is flags and running it.
 
 #include <CLI/CLI.hpp>
 #include <atomic>
@@ -23,13 +24,13 @@
 #include <string>
 #include <vector>
 
-#include "tools/study/drive_study.pb.h"
+#include "tools/study/drive_plan.h"
 #include "unthrottle/config.pb.h"
 
 namespace unthrottle::tools {
 
-inline constexpr char kWarmCheckpointFile[] = "warm.ckpt";
-inline constexpr char kWarmSummaryFile[] = "warm.txtpb";
+using study::kWarmCheckpointFile;
+using study::kWarmSummaryFile;
 inline constexpr char kWarmRunFolder[] = "run";
 
 // The checked-in defaults (tools/study/drive_warm.txtpb, drive_finetune.txtpb).
@@ -37,11 +38,6 @@ std::filesystem::path DefaultWarmConfig();
 std::filesystem::path DefaultFinetuneConfig();
 // The warm checkpoint shipped with the project: data/drive_warm.
 std::filesystem::path ShippedWarmFolder();
-
-// Reads <warm_dir>/warm.txtpb; a relative `path` in it (the shipped one's) is taken relative
-// to warm_dir, so a warm folder can be moved. Throws std::runtime_error naming the file when
-// the summary or its checkpoint is missing.
-study::WarmCheckpoint ReadWarmSummary(const std::filesystem::path& warm_dir);
 
 struct DriveWarmOptions {
   std::string out = "studies/drive-warm";
@@ -53,19 +49,11 @@ struct DriveWarmOptions {
 };
 
 struct DriveStudyOptions {
-  std::string warm;  // a drive-warm folder; empty: ShippedWarmFolder()
-  std::string out;                          // default: studies/drive-<date>-<time>
-  std::string config;                       // empty: DefaultFinetuneConfig()
-  std::vector<std::string> settings = {"d0.3-auto", "d0.3-off", "d0.3-frozen", "d0.1-frozen"};
-  int seeds = 3;
-  int first_seed = 1;
-  int64_t steps = 0;       // 0: the config's total_steps
-  int64_t eval_every = 0;  // 0: the config's eval.eval_every
-  int eval_episodes = 20;
-  int frozen_eval_episodes = 50;
-  int last_evaluations = 10;
+  std::string warm;    // a drive-warm folder; empty: ShippedWarmFolder()
+  std::string out;     // default: studies/drive-<date>-<time>
+  std::string config;  // empty: DefaultFinetuneConfig()
+  study::DrivePlanChoices plan;
   int jobs = 0;  // 0: the number of cores
-  std::vector<std::string> overrides;
   bool verbose = false;
 };
 
@@ -76,18 +64,5 @@ void AddDriveStudyOptions(CLI::App& command, DriveStudyOptions& options);
 // ConfigError or std::runtime_error naming what is wrong.
 int RunDriveWarmCommand(const DriveWarmOptions& options, const std::atomic<bool>& interrupt);
 int RunDriveStudyCommand(DriveStudyOptions options, const std::atomic<bool>& interrupt);
-
-// A setting named "d<density>-<entropy>" (entropy auto, off or frozen), with
-// `frozen_episodes` evaluation episodes when frozen and `episodes` otherwise. Throws
-// ConfigError for another name.
-study::DriveSetting ParseDriveSetting(const std::string& name, int episodes, int frozen_episodes);
-
-// The configuration of one fine-tuning arm ("baseline" or "bypass"): `base` with the
-// setting's density, entropy treatment and evaluation episodes, the warm start, the seed and
-// the arm's bypass switch and gate, then `overrides`.
-config::RunConfig DriveArmConfig(const config::RunConfig& base, const study::DriveSetting& setting,
-                                 const std::string& arm, uint64_t seed,
-                                 const std::filesystem::path& warm_checkpoint,
-                                 const std::vector<std::string>& overrides);
 
 }  // namespace unthrottle::tools

@@ -24,6 +24,7 @@ add_library(unthrottle_study STATIC
   csv.cc
   curves.cc
   drive_curves.cc
+  drive_plan.cc
   drive_report.cc
   figures.cc
   paired_stats.cc
