@@ -3,6 +3,7 @@
 #include <google/protobuf/descriptor.h>
 #include <google/protobuf/io/tokenizer.h>
 #include <google/protobuf/io/zero_copy_stream_impl_lite.h>
+#include <google/protobuf/stubs/strutil.h>
 #include <google/protobuf/text_format.h>
 
 #include <unistd.h>
@@ -242,18 +243,20 @@ void ApplyOverrides(const std::vector<std::string>& overrides, config::RunConfig
     std::istringstream parts(path);
     std::string part;
     while (std::getline(parts, part, '.')) names.push_back(part);
-    std::string text;
-    for (size_t i = 0; i + 1 < names.size(); ++i) text += names[i] + " { ";
-    text += names.back() + ": " + value;
-    for (size_t i = 0; i + 1 < names.size(); ++i) text += " }";
     // A repeated field given anew replaces the old list instead of appending to it.
     const google::protobuf::Descriptor* descriptor = config::RunConfig::descriptor();
     google::protobuf::Message* target = &config;
+    std::string value_text = value;
     for (size_t i = 0; i < names.size(); ++i) {
       const auto* field = descriptor->FindFieldByName(names[i]);
       if (!field) throw ConfigError("override \"" + item + "\": no field \"" + names[i] + "\"");
       if (i + 1 == names.size()) {
         if (field->is_repeated()) target->GetReflection()->ClearField(target, field);
+        // A shell strips the quotes of mode="process"; a bare word is the string itself.
+        const bool quoted = !value.empty() && (value.front() == '"' || value.front() == '\'');
+        if (field->type() == google::protobuf::FieldDescriptor::TYPE_STRING &&
+            !field->is_repeated() && !quoted)
+          value_text = "\"" + google::protobuf::CEscape(value) + "\"";
       } else {
         if (field->type() != google::protobuf::FieldDescriptor::TYPE_MESSAGE)
           throw ConfigError("override \"" + item + "\": \"" + names[i] + "\" is not a message");
@@ -261,6 +264,10 @@ void ApplyOverrides(const std::vector<std::string>& overrides, config::RunConfig
         descriptor = field->message_type();
       }
     }
+    std::string text;
+    for (size_t i = 0; i + 1 < names.size(); ++i) text += names[i] + " { ";
+    text += names.back() + ": " + value_text;
+    for (size_t i = 0; i + 1 < names.size(); ++i) text += " }";
     TextFormat::Parser parser;
     CollectFirstError errors;
     parser.RecordErrorsTo(&errors);

@@ -110,6 +110,18 @@ TEST(ApplyOverrides, SetsNestedScalarsAndReplacesLists) {
   EXPECT_EQ(config.seed(), 9u);
 }
 
+// What a shell leaves of --set mode="process" is mode=process: a bare word for a string field
+// is that string; quoted it is the same, and an embedded quote stays part of it.
+TEST(ApplyOverrides, AStringFieldTakesABareWordAsTheString) {
+  config::RunConfig config;
+  ApplyOverrides({"mode=process"}, config);
+  EXPECT_EQ(config.mode(), "process");
+  ApplyOverrides({"mode=\"embedded\"", "sac.warm_start=/tmp/a \"b\".ckpt"}, config);
+  EXPECT_EQ(config.mode(), "embedded");
+  EXPECT_EQ(config.sac().warm_start(), "/tmp/a \"b\".ckpt");
+  EXPECT_THROW(ApplyOverrides({"mode=cluster"}, config), ConfigError) << "still validated";
+}
+
 TEST(ApplyOverrides, RejectsUnknownFieldsNamingTheOverride) {
   config::RunConfig config;
   try {
