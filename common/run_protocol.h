@@ -33,6 +33,7 @@ class RunProtocol {
   int64_t learning_starts() const { return learning_starts_; }
   double updates_per_step() const { return updates_per_step_; }
   int64_t max_weight_lag() const { return max_weight_lag_; }
+  bool eval_at_start() const { return eval_at_start_; }
 
   // Updates due after `steps` collected: min(U, max(0, floor((steps - ls) * ups))).
   int64_t UpdatesDue(int64_t steps) const;

@@ -59,11 +59,11 @@ RunOutcome SerialRun::Run(const std::function<void(const RunProgress&)>& on_prog
   on_progress_ = on_progress;
   spdlog::info("serial: {} steps of '{}', {} updates, one thread", config_.total_steps(),
                collector_.spec().name, learner_.total_updates());
-  // The learner's start: weights version 0 (the actor's first policy), the evaluation at
-  // step 0, the first requests; then the replay's first credit.
+  // The learner's start: weights version 0 (the actor's first policy), its evaluations (step
+  // 0, and those up to learning_starts), the first requests; then the replay's first credit.
   learner_.Start(Clock::now());
   policy_.emplace(CurrentWeights());
-  if (config_.eval().eval_at_start()) Evaluate(/*env_step=*/0, /*final=*/false);
+  for (uint64_t step : learner_.InitialEvaluations()) Evaluate(step, /*final=*/false);
   for (const msg::SampleRequest& request : learner_.OpenWindow(Clock::now())) Request(request);
   actor_.AcceptCredit(replay_.CreditFor(kActor), Clock::now());
 

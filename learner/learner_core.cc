@@ -74,6 +74,15 @@ std::optional<msg::SampleBatch> LearnerCore::TakeNext() {
   return batch;
 }
 
+std::vector<uint64_t> LearnerCore::InitialEvaluations() {
+  std::vector<uint64_t> steps;
+  if (protocol_.eval_at_start()) steps.push_back(0);
+  const uint64_t warm_up = static_cast<uint64_t>(std::max<int64_t>(0, protocol_.learning_starts()));
+  for (uint64_t step : protocol_.EvaluationsDue(evaluated_through_, warm_up)) steps.push_back(step);
+  evaluated_through_ = std::max(evaluated_through_, warm_up);
+  return steps;
+}
+
 LearnerCore::AfterIndex LearnerCore::FinishIndex(uint64_t batch_env_steps, Clock::time_point now) {
   AfterIndex after;
   env_steps_ = std::max(env_steps_, batch_env_steps);

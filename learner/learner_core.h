@@ -64,6 +64,11 @@ class LearnerCore {
 
   // The run starts at `now`: the silence before a request is asked again counts from here.
   void Start(Clock::time_point now);
+  // A fresh start's evaluations of the initial weights (version 0), in increasing order: step
+  // 0 when eval.eval_at_start, and each scheduled step s <= learning_starts, since every
+  // step up to learning_starts is collected before update 1 (docs/serial_mode.md). Later
+  // ones come from FinishIndex. Not after Restore (the checkpoint's queue holds its own).
+  std::vector<uint64_t> InitialEvaluations();
   // The first requests: done + 1 .. min(done + prefetch, U).
   std::vector<msg::SampleRequest> OpenWindow(Clock::time_point now);
 

@@ -108,7 +108,7 @@ void LearnerService::Run() {
     if (core_.WeightsDue()) PublishWeights();
   } else {
     PublishWeights();
-    if (config.eval().eval_at_start()) QueueSnapshot(/*env_step=*/0, /*final=*/false);
+    for (uint64_t step : core_.InitialEvaluations()) QueueSnapshot(step, /*final=*/false);
   }
   // A restored learner's queue holds the snapshots its checkpoint had not seen evaluated.
   if (!SendSnapshots()) return Halt();

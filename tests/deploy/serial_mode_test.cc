@@ -182,6 +182,12 @@ TEST_P(SerialMatchesEmbedded, CurveReplayAndParametersAreBitIdentical) {
   ASSERT_EQ(serial.finished.outcome.curve.size(), c.curve_rows);
   EXPECT_FALSE(serial.finished.curve_csv.empty());
   EXPECT_EQ(serial.finished.curve_csv, embedded.curve_csv);
+  // Each evaluation is of the policy that collects its step: max(0, s - ls) updates.
+  const uint64_t ls = static_cast<uint64_t>(c.config.replay().learning_starts());
+  for (const msg::EvalResult& row : serial.finished.outcome.curve)
+    if (!row.final())
+      EXPECT_EQ(row.update(), row.env_step() > ls ? row.env_step() - ls : 0)
+          << "evaluation at step " << row.env_step();
   EXPECT_EQ(serial.finished.checkpoint.updates(),
             static_cast<uint64_t>(c.config.total_steps() - c.config.replay().learning_starts()));
   ExpectSameParameters(serial.finished.checkpoint, embedded.checkpoint);

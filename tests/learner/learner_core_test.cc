@@ -87,6 +87,32 @@ TEST(LearnerCoreTest, RefusesBatchesDoneNotRequestedOrAlreadyWaiting) {
   EXPECT_EQ(core.pending_batches(), 1u);
 }
 
+// Every step up to learning_starts is collected before update 1, so the evaluations
+// scheduled there are of the initial weights, queued at the start, not after update 1.
+TEST(LearnerCoreTest, EvaluationsUpToLearningStartsAreOfTheInitialWeights) {
+  config::RunConfig config = MakeConfig();  // T = 40, ls = 10
+  config.mutable_eval()->set_eval_every(5);
+  config.mutable_eval()->set_eval_at_start(true);
+  LearnerCore core(config, /*repeat_requests=*/false);
+  core.Start({});
+  EXPECT_EQ(core.InitialEvaluations(), (std::vector<uint64_t>{0, 5, 10}));
+  core.OpenWindow({});
+  std::vector<uint64_t> after_updates;
+  for (uint64_t k = 1; k <= 30; ++k) {
+    ASSERT_TRUE(core.Receive(Batch(k, 10 + k), {}));
+    ASSERT_TRUE(core.TakeNext());
+    const LearnerCore::AfterIndex after = core.FinishIndex(10 + k, {});
+    if (k == 5) EXPECT_EQ(after.evaluations, (std::vector<uint64_t>{15})) << "step 15, update 5";
+    after_updates.insert(after_updates.end(), after.evaluations.begin(), after.evaluations.end());
+  }
+  EXPECT_EQ(after_updates, (std::vector<uint64_t>{15, 20, 25, 30, 35}));
+
+  config.mutable_eval()->set_eval_at_start(false);
+  config.mutable_replay()->set_learning_starts(0);
+  LearnerCore no_warm_up(config, /*repeat_requests=*/false);
+  EXPECT_TRUE(no_warm_up.InitialEvaluations().empty());
+}
+
 TEST(LearnerCoreTest, EachIndexOwesTheEvaluationsItsBatchPassedAndWeightsEveryN) {
   config::RunConfig config = MakeConfig();
   config.mutable_sac()->set_weights_every(4);

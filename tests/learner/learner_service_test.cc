@@ -224,10 +224,11 @@ TEST_F(LearnerServiceTest, FollowsTheRunProtocolToTheFinalSnapshot) {
   ASSERT_FALSE(counterparts.weight_versions().empty());
   EXPECT_EQ(counterparts.weight_versions().front(), 0u);
   EXPECT_EQ(counterparts.weight_versions().back(), 30u);
-  // env_steps of batch k is 10 + k: 10 and 20 are passed at updates 1 and 10, 30 at 20;
-  // 40 = T is the final one.
+  // 10 = learning_starts is of the initial weights (every step up to it is collected before
+  // update 1); env_steps of batch k is 10 + k, so 20 is passed at update 10, 30 at 20; 40 = T
+  // is the final one.
   const std::vector<std::tuple<uint64_t, uint64_t, bool>> expected_snapshots = {
-      {10, 1, false}, {20, 10, false}, {30, 20, false}, {40, 30, true}};
+      {10, 0, false}, {20, 10, false}, {30, 20, false}, {40, 30, true}};
   ASSERT_EQ(counterparts.snapshots().size(), expected_snapshots.size());
   for (size_t i = 0; i < expected_snapshots.size(); ++i) {
     const msg::EvalSnapshot& snapshot = counterparts.snapshots()[i];
