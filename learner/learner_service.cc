@@ -10,6 +10,7 @@
 #include "common/role_name.h"
 #include "common/seconds.h"
 #include "learner/checkpoint_file.h"
+#include "learner/run_backend.h"
 #include "proto/unthrottle/stats_keys.h"
 #include "proto/wire/topics.h"
 
@@ -21,32 +22,6 @@ using Clock = std::chrono::steady_clock;
 constexpr std::chrono::milliseconds kPollInterval{50};
 constexpr std::chrono::seconds kStatsInterval{1};
 constexpr std::chrono::seconds kMatchLogInterval{5};
-
-std::unique_ptr<LearnerBackend> MakeBackend(const config::RunConfig& config,
-                                            const std::optional<ckpt::Checkpoint>& restored) {
-  if (!config.env().has_obs_dim() || !config.env().has_act_dim())
-    throw std::invalid_argument(
-        "env.obs_dim and env.act_dim must be set (the launcher fills them from the "
-        "environment into the run folder's config)");
-  auto backend = MakeLearnerBackend(config.env().obs_dim(), config.env().act_dim(), config.sac(),
-                                    config.seed());
-  if (restored) {
-    backend->LoadCheckpoint(*restored);
-    return backend;
-  }
-  if (config.sac().has_warm_start() && !config.sac().warm_start().empty()) {
-    const std::string& path = config.sac().warm_start();
-    const ckpt::Checkpoint checkpoint = ReadCheckpointFile(path);
-    try {
-      backend->LoadCheckpoint(checkpoint);
-    } catch (const CheckpointError& error) {
-      throw CheckpointError(path + ": " + error.what());
-    }
-    spdlog::info("learner: warm start from {} ({} updates, log_alpha {})", path,
-                 checkpoint.updates(), checkpoint.log_alpha());
-  }
-  return backend;
-}
 
 std::optional<ckpt::Checkpoint> LoadForRestore(const RoleContext& context, bool restore) {
   if (!restore) return std::nullopt;
@@ -73,7 +48,7 @@ std::optional<ckpt::Checkpoint> LoadForRestore(const RoleContext& context, bool 
 LearnerService::LearnerService(const RoleContext& context, LearnerServiceOptions options)
     : context_(context),
       restored_(LoadForRestore(context, options.restore)),
-      backend_(MakeBackend(context.config, restored_)),
+      backend_(MakeRunBackend(context.config, restored_)),
       core_(context.config, /*repeat_requests=*/options.restore),
       batch_size_(context.config.sac().batch_size()),
       weights_(context.participant, wire::kWeightsTopic),

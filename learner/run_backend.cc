@@ -9,13 +9,18 @@
 
 namespace unthrottle::learner {
 
-std::unique_ptr<LearnerBackend> MakeRunBackend(const config::RunConfig& config) {
+std::unique_ptr<LearnerBackend> MakeRunBackend(const config::RunConfig& config,
+                                               const std::optional<ckpt::Checkpoint>& restored) {
   if (!config.env().has_obs_dim() || !config.env().has_act_dim())
     throw std::invalid_argument(
         "env.obs_dim and env.act_dim must be set (the launcher fills them from the "
         "environment into the run folder's config)");
   auto backend = MakeLearnerBackend(config.env().obs_dim(), config.env().act_dim(), config.sac(),
                                     config.seed());
+  if (restored) {
+    backend->LoadCheckpoint(*restored);
+    return backend;
+  }
   if (!config.sac().has_warm_start() || config.sac().warm_start().empty()) return backend;
   const std::string& path = config.sac().warm_start();
   const ckpt::Checkpoint checkpoint = ReadCheckpointFile(path);

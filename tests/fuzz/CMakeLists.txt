@@ -19,7 +19,7 @@ add_library(unthrottle_fuzz_targets STATIC
   replay_snapshot_fuzz.cc
   ${CMAKE_SOURCE_DIR}/learner/batch.cc)
 target_link_libraries(unthrottle_fuzz_targets PUBLIC
-  unthrottle_replay unthrottle_actors unthrottle_wire unthrottle_common
+  unthrottle_replay unthrottle_actors unthrottle_evaluator unthrottle_wire unthrottle_common
   unthrottle_replay_snapshot_header zstd::libzstd_shared)
 
 add_executable(fuzz_corpus_tests corpus_replay_test.cc mutator.cc)

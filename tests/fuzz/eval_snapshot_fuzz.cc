@@ -1,22 +1,15 @@
-// An EvalSnapshot payload as the evaluator receives it: parsed like Subscriber<Msg> does, its
-// weights loaded into an EigenPolicy and, when the policy's spaces are the environment's, run
-// on the toy's fixed evaluation set (actors::Evaluate) as EvaluatorService::Evaluate does.
-// Evaluation either fails with std::invalid_argument (a non-finite action) or gives metrics in
+// An EvalSnapshot payload as the evaluator receives it: parsed like Subscriber<Msg> does and
+// evaluated as every mode evaluates one (deploy::EvaluateSnapshot) on the toy's fixed
+// evaluation set. Evaluation either refuses it with std::invalid_argument (weights that do
+// not parse, spaces that are not the environment's, a non-finite action) or gives metrics in
 // their ranges: return in [-max_episode_steps, 0], rates and shares in [0, 1].
-//
-// The spaces check is the actor's (ActorService::HandleWeights); the evaluator has none of its
-// own, and a snapshot of other spaces would make the policy read and write past the
-// evaluation's buffers there (reported with this target, see tests/fuzz/README.md).
 
 #include <cmath>
 #include <memory>
-#include <optional>
 #include <stdexcept>
-#include <vector>
 
 #include "actors/env.h"
-#include "actors/evaluation.h"
-#include "actors/policy/eigen_policy.h"
+#include "deploy/snapshot_evaluation.h"
 #include "tests/fuzz/fuzz_target.h"
 
 namespace unthrottle::fuzz {
@@ -30,26 +23,13 @@ Outcome FuzzEvalSnapshot(const uint8_t* data, size_t size) {
   const std::unique_ptr<actors::Env> probe = actors::MakeEnv(env_config);
   const actors::EnvSpec spec = probe->spec();
 
-  std::optional<actors::EigenPolicy> policy;
+  msg::EvalResult result;
   try {
-    policy.emplace(snapshot.weights());
+    result = deploy::EvaluateSnapshot(env_config, snapshot);
   } catch (const std::invalid_argument&) {
     return Outcome::kRejected;
   }
-  if (policy->obs_dim() != spec.obs_dim || policy->act_dim() != spec.act_dim)
-    return Outcome::kRejected;
-
-  std::vector<float> mean_action;
-  const actors::BatchPolicy act = [&](const float* obs, int n, float* action) {
-    mean_action.resize(static_cast<size_t>(n) * policy->act_dim());
-    policy->Act(obs, n, /*noise=*/nullptr, action, mean_action.data());
-  };
-  std::map<std::string, double> metrics;
-  try {
-    metrics = actors::Evaluate([&] { return actors::MakeEnv(env_config); }, act);
-  } catch (const std::invalid_argument&) {
-    return Outcome::kRejected;
-  }
+  const auto& metrics = result.metrics();
   for (const auto& [name, value] : metrics) {
     FUZZ_CHECK(std::isfinite(value), "metric " + name + " is not finite");
     if (name == "return") {
