@@ -11,6 +11,7 @@
 #include <algorithm>
 #include <cmath>
 #include <fstream>
+#include <map>
 #include <optional>
 #include <sstream>
 
@@ -79,6 +80,67 @@ std::optional<std::string> FieldOfValueAt(const std::string& text, int line, int
   std::string path;
   for (const std::string& scope : scopes) path += scope + ".";
   return path + field;
+}
+
+// The fields that moved, by old path: EnvConfig reserves the old names, which protobuf's
+// text parser skips without a word, so a config that still uses one must be stopped here.
+const std::map<std::string, std::string>& MovedFields() {
+  static const std::map<std::string, std::string> moved = {
+      {"env.pendulum_g", "env.pendulum.g"},
+      {"env.python_module", "env.python.module"},
+      {"env.python_class", "env.python.callable"},
+      {"env.python_kwargs", "env.python.kwargs"},
+      {"env.python_path", "env.python.path"},
+      {"env.python_executable", "env.python.executable"},
+      {"env.python_timeout_s", "env.python.timeout_s"},
+      {"env.python_eval_episodes", "env.python.eval_episodes"},
+      {"env.crash_info_keys", "env.python.crash_info_keys"},
+      {"env.out_of_road_info_keys", "env.python.out_of_road_info_keys"},
+      {"env.score_info_key", "env.python.score_info_key"},
+  };
+  return moved;
+}
+
+// A field written under a name that moved: where the name starts (zero-based) and
+// "env.pendulum_g is now env.pendulum.g ...".
+struct MovedField {
+  int line;
+  int column;
+  std::string message;
+};
+
+// The first field of text-format `text` written under a name that moved.
+std::optional<MovedField> FindMovedField(const std::string& text) {
+  google::protobuf::io::ArrayInputStream input(text.data(), static_cast<int>(text.size()));
+  IgnoreErrors ignore;
+  google::protobuf::io::Tokenizer tokenizer(&input, &ignore);
+  std::vector<std::string> scopes;
+  std::string field;
+  while (tokenizer.Next()) {
+    const auto& token = tokenizer.current();
+    const auto& before = tokenizer.previous();
+    const bool opens = token.text == "{" || token.text == "<";
+    // A field name is an identifier followed by ':' or by the brace of its message.
+    if ((token.text == ":" || opens) &&
+        before.type == google::protobuf::io::Tokenizer::TYPE_IDENTIFIER) {
+      field = before.text;
+      std::string path;
+      for (const std::string& scope : scopes) path += scope + ".";
+      path += field;
+      const auto moved = MovedFields().find(path);
+      if (moved != MovedFields().end()) {
+        return MovedField{before.line, before.column,
+                          path + " is now " + moved->second +
+                              " (each environment's settings have their own message)"};
+      }
+    }
+    if (opens) {
+      scopes.push_back(field);
+    } else if ((token.text == "}" || token.text == ">") && !scopes.empty()) {
+      scopes.pop_back();
+    }
+  }
+  return std::nullopt;
 }
 
 std::optional<FieldProblem> Problem(std::string path, std::string message) {
@@ -199,6 +261,10 @@ std::optional<std::pair<int, int>> Locate(const TextFormat::ParseInfoTree& tree,
 }  // namespace
 
 config::RunConfig ParseRunConfig(const std::string& text, const std::string& source) {
+  if (auto moved = FindMovedField(text)) {
+    throw ConfigError(source + ":" +
+                      CollectFirstError::Located(moved->line, moved->column, moved->message));
+  }
   config::RunConfig config;
   TextFormat::Parser parser;
   CollectFirstError errors;
@@ -243,6 +309,15 @@ void ApplyOverrides(const std::vector<std::string>& overrides, config::RunConfig
     std::istringstream parts(path);
     std::string part;
     while (std::getline(parts, part, '.')) names.push_back(part);
+    const auto as_text = [&names](const std::string& value_text) {
+      std::string text;
+      for (size_t i = 0; i + 1 < names.size(); ++i) text += names[i] + " { ";
+      text += names.back() + ": " + value_text;
+      for (size_t i = 0; i + 1 < names.size(); ++i) text += " }";
+      return text;
+    };
+    if (auto moved = FindMovedField(as_text(value)))
+      throw ConfigError("override \"" + item + "\": " + moved->message);
     // A repeated field given anew replaces the old list instead of appending to it.
     const google::protobuf::Descriptor* descriptor = config::RunConfig::descriptor();
     google::protobuf::Message* target = &config;
@@ -264,10 +339,7 @@ void ApplyOverrides(const std::vector<std::string>& overrides, config::RunConfig
         descriptor = field->message_type();
       }
     }
-    std::string text;
-    for (size_t i = 0; i + 1 < names.size(); ++i) text += names[i] + " { ";
-    text += names.back() + ": " + value_text;
-    for (size_t i = 0; i + 1 < names.size(); ++i) text += " }";
+    const std::string text = as_text(value_text);
     TextFormat::Parser parser;
     CollectFirstError errors;
     parser.RecordErrorsTo(&errors);

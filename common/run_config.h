@@ -19,11 +19,14 @@ class ConfigError : public std::runtime_error {
 // Reads and validates a text-format RunConfig. Throws ConfigError "path:line:column: ...".
 config::RunConfig LoadRunConfig(const std::string& path);
 
-// Parses and validates text; `source` names it in errors (a path, "<command line>").
+// Parses and validates text; `source` names it in errors (a path, "<command line>"). A field
+// under a name that has moved (the flat env.pendulum_g, env.python_* of configs from before
+// each environment had its own message) is an error that gives the new name.
 config::RunConfig ParseRunConfig(const std::string& text, const std::string& source);
 
 // Applies "field.path=value" overrides (e.g. "sac.batch_size=128", "sac.hidden=[32, 32]")
-// on top of `config`, then validates. Throws ConfigError naming the override.
+// on top of `config`, then validates. Throws ConfigError naming the override (and the new
+// name of a field that has moved).
 void ApplyOverrides(const std::vector<std::string>& overrides, config::RunConfig& config);
 
 // Throws ConfigError naming the first inconsistent field ("sac.batch_size: ...").

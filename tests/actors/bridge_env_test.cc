@@ -79,7 +79,7 @@ TEST(BridgeEnvTest, PythonDoubleIntegratorHasTheNativeEvaluationGrid) {
 }
 
 // The native toy with its evaluation set cut to the first `episodes` grid starts, as
-// python_eval_episodes cuts the Python one's.
+// python.eval_episodes cuts the Python one's.
 class FirstEvaluationEpisodes : public DoubleIntegrator {
  public:
   explicit FirstEvaluationEpisodes(int episodes)
@@ -97,7 +97,7 @@ TEST(BridgeEnvTest, EvaluatesLikeTheNativeDoubleIntegrator) {
     for (int i = 0; i < n; ++i) action[i] = -1.5f * obs[2 * i] - 2.0f * obs[2 * i + 1];
   };
   config::EnvConfig python_config = PythonDoubleIntegrator();
-  python_config.set_python_eval_episodes(8);
+  python_config.mutable_python()->set_eval_episodes(8);
   const auto native =
       Evaluate([] { return std::make_unique<FirstEvaluationEpisodes>(8); }, controller);
   const auto python = Evaluate([&] { return MakeEnv(python_config); }, controller);
@@ -112,7 +112,7 @@ TEST(BridgeEnvTest, NativePendulumFollowsGymnasiumsFormulasInNumpy) {
   // float64 state); it starts where the native Pendulum does for the same seed.
   config::EnvConfig python_config = BridgeEnv("gymnasium_pendulum", "Pendulum", R"({"g": 9.81})");
   config::EnvConfig native_config;
-  native_config.set_pendulum_g(9.81);
+  native_config.mutable_pendulum()->set_g(9.81);
   PythonEnv python{python_config};
   Pendulum native{native_config};
   ASSERT_EQ(python.spec().obs_dim, 3);
@@ -147,7 +147,7 @@ TEST(BridgeEnvTest, ReportsSpacesAndStepLimitsOfTheObject) {
 
   config::EnvConfig shorter = PythonDoubleIntegrator();
   shorter.set_max_episode_steps(3);
-  shorter.set_python_eval_episodes(4);
+  shorter.mutable_python()->set_eval_episodes(4);
   PythonEnv limited{shorter};
   EXPECT_EQ(limited.spec().max_episode_steps, 3);
   EXPECT_EQ(limited.EvaluationEpisodes(), 4);
@@ -174,7 +174,7 @@ TEST(BridgeEnvTest, ObjectWithoutAnEvaluationSetGetsTenSeededEpisodes) {
 
 TEST(BridgeEnvTest, RejectsMoreEvaluationEpisodesThanTheObjectHas) {
   config::EnvConfig config = PythonDoubleIntegrator();
-  config.set_python_eval_episodes(45);
+  config.mutable_python()->set_eval_episodes(45);
   EXPECT_THROW(PythonEnv{config}, std::invalid_argument);
   EXPECT_TRUE(ChildProcesses().empty());
 }
@@ -207,9 +207,9 @@ TEST(BridgeEnvTest, MapsConfiguredInfoKeysToFailures) {
     return std::make_pair(env.spec().has_failures, last.failure);
   };
   const auto metadrive_keys = [](config::EnvConfig config) {
-    config.add_crash_info_keys("crash_vehicle");
-    config.add_crash_info_keys("crash_object");
-    config.add_out_of_road_info_keys("out_of_road");
+    config.mutable_python()->add_crash_info_keys("crash_vehicle");
+    config.mutable_python()->add_crash_info_keys("crash_object");
+    config.mutable_python()->add_out_of_road_info_keys("out_of_road");
     return config;
   };
   EXPECT_EQ(ending(metadrive_keys(
@@ -329,7 +329,7 @@ TEST(BridgeEnvTest, ReportsAChildThatExitsWithItsStatusAndLastOutput) {
 
 TEST(BridgeEnvTest, KillsAChildThatDoesNotAnswerInTime) {
   config::EnvConfig config = BridgeEnv("faulty_envs", "HangsOnStep");
-  config.set_python_timeout_s(0.5);
+  config.mutable_python()->set_timeout_s(0.5);
   PythonEnv env{config};
   float obs[3];
   env.Reset(0, obs);
@@ -343,7 +343,7 @@ TEST(BridgeEnvTest, KillsAChildThatDoesNotAnswerInTime) {
 
 TEST(BridgeEnvTest, ReportsAPythonThatCannotBeStarted) {
   config::EnvConfig config = PythonDoubleIntegrator();
-  config.set_python_executable("/nonexistent/python3");
+  config.mutable_python()->set_executable("/nonexistent/python3");
   ExpectReported([&] { PythonEnv env{config}; },
                  {"python env 'toy_double_integrator.DoubleIntegrator'",
                   "cannot start '/nonexistent/python3'"});
@@ -355,7 +355,7 @@ TEST(BridgeEnvTest, RejectsIncompleteConfigsBeforeStartingAnything) {
   config::EnvConfig no_class = BridgeEnv("faulty_envs", "");
   EXPECT_THROW(PythonEnv{no_class}, std::invalid_argument);
   config::EnvConfig no_time = BridgeEnv("faulty_envs", "Counter");
-  no_time.set_python_timeout_s(0);
+  no_time.mutable_python()->set_timeout_s(0);
   EXPECT_THROW(PythonEnv{no_time}, std::invalid_argument);
   // An object without a step limit needs env.max_episode_steps.
   EXPECT_THROW(PythonEnv{BridgeEnv("faulty_envs", "NoStepLimit")}, std::invalid_argument);
@@ -376,13 +376,13 @@ TEST(BridgeEnvTest, RejectsANonFiniteAction) {
 TEST(BridgeEnvTest, MetaDriveExampleConfigIsValidAndNamesTheFailureKeys) {
   const config::RunConfig config = LoadRunConfig(UNTHROTTLE_BRIDGE_METADRIVE_CONFIG);
   EXPECT_EQ(config.env().name(), "python");
-  EXPECT_EQ(config.env().python_module(), "metadrive_adapter");
-  EXPECT_EQ(config.env().python_class(), "MetaDriveAdapter");
-  ASSERT_EQ(config.env().crash_info_keys_size(), 2);
-  EXPECT_EQ(config.env().crash_info_keys(0), "crash_vehicle");
-  EXPECT_EQ(config.env().crash_info_keys(1), "crash_object");
-  ASSERT_EQ(config.env().out_of_road_info_keys_size(), 1);
-  EXPECT_EQ(config.env().out_of_road_info_keys(0), "out_of_road");
+  EXPECT_EQ(config.env().python().module(), "metadrive_adapter");
+  EXPECT_EQ(config.env().python().callable(), "MetaDriveAdapter");
+  ASSERT_EQ(config.env().python().crash_info_keys_size(), 2);
+  EXPECT_EQ(config.env().python().crash_info_keys(0), "crash_vehicle");
+  EXPECT_EQ(config.env().python().crash_info_keys(1), "crash_object");
+  ASSERT_EQ(config.env().python().out_of_road_info_keys_size(), 1);
+  EXPECT_EQ(config.env().python().out_of_road_info_keys(0), "out_of_road");
   EXPECT_GT(config.replay().max_step_lead(), config.actor().blame_history());
 }
 

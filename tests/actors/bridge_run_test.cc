@@ -37,7 +37,7 @@ config::RunConfig PythonToyRun() {
   config.set_seed(3);
   config.set_total_steps(600);
   *config.mutable_env() = testing::PythonDoubleIntegrator();
-  config.mutable_env()->set_python_eval_episodes(4);
+  config.mutable_env()->mutable_python()->set_eval_episodes(4);
   config.mutable_replay()->set_learning_starts(200);
   config.mutable_replay()->set_capacity(10000);
   config.mutable_eval()->set_eval_every(300);
@@ -94,7 +94,7 @@ TEST(BridgeRunTest, UnthrottleRunTrainsOnThePythonDoubleIntegratorLikeAnyLockste
   EXPECT_THAT(at_600, HasSubstr(",1,")) << "final flag: " << curve;
   const std::string resolved = ReadFile(dir.path() / "process" / "config.txtpb");
   EXPECT_THAT(resolved, HasSubstr("obs_dim: 2"));
-  EXPECT_THAT(resolved, HasSubstr("python_module: \"toy_double_integrator\""));
+  EXPECT_THAT(resolved, HasSubstr("python {\n    module: \"toy_double_integrator\""));
 
   // The same run embedded computes the same curve, bit for bit.
   deploy::LaunchOptions options;

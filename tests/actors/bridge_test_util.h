@@ -14,23 +14,23 @@
 
 namespace unthrottle::actors::testing {
 
-// An EnvConfig for class `python_class` of module `module` in tests/actors/bridge_envs.
-inline config::EnvConfig BridgeEnv(const std::string& module, const std::string& python_class,
+// An EnvConfig for callable `callable` of module `module` in tests/actors/bridge_envs.
+inline config::EnvConfig BridgeEnv(const std::string& module, const std::string& callable,
                                    const std::string& kwargs_json = "{}") {
   config::EnvConfig config;
   config.set_name("python");
-  config.set_python_module(module);
-  config.set_python_class(python_class);
-  config.set_python_kwargs(kwargs_json);
-  config.add_python_path(UNTHROTTLE_BRIDGE_TEST_ENVS);
-  config.set_python_timeout_s(20);
+  config.mutable_python()->set_module(module);
+  config.mutable_python()->set_callable(callable);
+  config.mutable_python()->set_kwargs(kwargs_json);
+  config.mutable_python()->add_path(UNTHROTTLE_BRIDGE_TEST_ENVS);
+  config.mutable_python()->set_timeout_s(20);
   return config;
 }
 
 // The Python double integrator, scored like the native one (-1 per step).
 inline config::EnvConfig PythonDoubleIntegrator() {
   config::EnvConfig config = BridgeEnv("toy_double_integrator", "DoubleIntegrator");
-  config.set_score_info_key("score");
+  config.mutable_python()->set_score_info_key("score");
   return config;
 }
 

@@ -20,7 +20,7 @@ constexpr double kPi = 3.14159265358979323846;
 config::EnvConfig PendulumConfig(double g = 10.0, int max_episode_steps = 0) {
   config::EnvConfig config;
   config.set_name("pendulum");
-  config.set_pendulum_g(g);
+  config.mutable_pendulum()->set_g(g);
   config.set_max_episode_steps(max_episode_steps);
   return config;
 }

@@ -1,10 +1,12 @@
 #include "common/run_config.h"
 
+#include <google/protobuf/descriptor.h>
 #include <gtest/gtest.h>
 #include <unistd.h>
 
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 
 namespace unthrottle {
 namespace {
@@ -73,6 +75,44 @@ TEST_F(ConfigFile, ValidFileLoadsWithDefaultsForWhatItOmits) {
   EXPECT_EQ(config.dds().profile(), "loopback");
 }
 
+TEST_F(ConfigFile, OldFlatEnvFieldIsRejectedNamingFileLineAndItsNewName) {
+  Write("seed: 1\nenv {\n  name: \"pendulum\"\n  pendulum_g: 9.8\n}\n");
+  try {
+    LoadRunConfig(path_.string());
+    FAIL() << "env.pendulum_g was accepted";
+  } catch (const ConfigError& error) {
+    const std::string message = error.what();
+    EXPECT_EQ(message.rfind(path_.string() + ":4:3: env.pendulum_g is now env.pendulum.g", 0), 0u)
+        << message;
+  }
+  Write("seed: 1\nenv {\n  name: \"pendulum\"\n  pendulum { g: 9.8 }\n}\n");
+  EXPECT_DOUBLE_EQ(LoadRunConfig(path_.string()).env().pendulum().g(), 9.8);
+}
+
+// The old names are reserved, which the text parser skips silently: each must be caught.
+TEST(RunConfig, EveryReservedEnvFieldNameIsRejectedWithAFieldThatExists) {
+  const google::protobuf::Descriptor& env = *config::EnvConfig::descriptor();
+  ASSERT_GT(env.reserved_name_count(), 0);
+  for (int i = 0; i < env.reserved_name_count(); ++i) {
+    const std::string old_name = env.reserved_name(i);
+    const std::string message = ErrorOf("seed: 1\nenv { " + old_name + ": 1 }\n");
+    const std::string said = "run.cfg:2:7: env." + old_name + " is now env.";
+    ASSERT_EQ(message.rfind(said, 0), 0u) << message;
+    // The new name, e.g. "python.kwargs", names a field of EnvConfig's sub-messages.
+    std::istringstream parts(
+        message.substr(said.size(), message.find(' ', said.size()) - said.size()));
+    const google::protobuf::Descriptor* scope = &env;
+    const google::protobuf::FieldDescriptor* field = nullptr;
+    for (std::string part; std::getline(parts, part, '.');) {
+      ASSERT_NE(scope, nullptr) << message;
+      field = scope->FindFieldByName(part);
+      ASSERT_NE(field, nullptr) << part << " in " << message;
+      scope = field->message_type();
+    }
+    EXPECT_NE(field->containing_type(), &env) << message;
+  }
+}
+
 TEST(RunConfig, SyntaxErrorNamesLineAndColumn) {
   const std::string message = ErrorOf("seed: 1\ntotal_steps: ten\n");
   EXPECT_EQ(message.rfind("run.cfg:2:", 0), 0u) << message;
@@ -133,6 +173,26 @@ TEST(ApplyOverrides, RejectsUnknownFieldsNamingTheOverride) {
         std::string::npos)
         << error.what();
   }
+}
+
+TEST(ApplyOverrides, RejectsAnOldFlatEnvFieldNamingTheOverrideAndItsNewName) {
+  for (const std::string& item :
+       {std::string("env.python_kwargs={}"), std::string("env={python_kwargs: \"{}\"}")}) {
+    config::RunConfig config;
+    try {
+      ApplyOverrides({item}, config);
+      FAIL() << item << " was accepted";
+    } catch (const ConfigError& error) {
+      EXPECT_EQ(
+          std::string(error.what())
+              .rfind("override \"" + item + "\": env.python_kwargs is now env.python.kwargs", 0),
+          0u)
+          << error.what();
+    }
+  }
+  config::RunConfig config;
+  ApplyOverrides({"env.python.kwargs='{\"id\": 3}'"}, config);
+  EXPECT_EQ(config.env().python().kwargs(), "{\"id\": 3}");
 }
 
 TEST(ApplyOverrides, RejectsMalformedAndInconsistentOverrides) {

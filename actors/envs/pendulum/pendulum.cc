@@ -14,13 +14,13 @@ constexpr double kPi = 3.14159265358979323846;
 
 }  // namespace
 
-Pendulum::Pendulum(const config::EnvConfig& config) : g_(config.pendulum_g()) {
+Pendulum::Pendulum(const config::EnvConfig& config) : g_(config.pendulum().g()) {
   if (config.max_episode_steps() < 0) {
     throw std::invalid_argument("env.max_episode_steps: must be >= 0 for pendulum (got " +
                                 std::to_string(config.max_episode_steps()) + ")");
   }
   if (!std::isfinite(g_)) {
-    throw std::invalid_argument("env.pendulum_g: must be finite (got " + std::to_string(g_) + ")");
+    throw std::invalid_argument("env.pendulum.g: must be finite (got " + std::to_string(g_) + ")");
   }
   spec_.name = "pendulum";
   spec_.obs_dim = 3;

@@ -21,7 +21,7 @@ class Pendulum : public Env {
   static constexpr int kDefaultMaxSteps = 200;
   static constexpr int kEvaluationEpisodes = 10;
 
-  // config.pendulum_g is the gravity (Gymnasium's g, default 10); config.max_episode_steps > 0
+  // config.pendulum.g is the gravity (Gymnasium's g, default 10); config.max_episode_steps > 0
   // overrides the 200-step limit. Throws std::invalid_argument on a negative step limit or a
   // non-finite gravity.
   explicit Pendulum(const config::EnvConfig& config);

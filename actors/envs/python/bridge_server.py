@@ -105,7 +105,7 @@ class Served:
         kwargs = json.loads(request.kwargs_json or "{}")
         if not isinstance(kwargs, dict):
             raise InterfaceError(
-                f"python_kwargs must be a JSON object, got {request.kwargs_json!r}")
+                f"env.python.kwargs must be a JSON object, got {request.kwargs_json!r}")
         self.env = factory(**kwargs)
         self.info_keys = list(request.info_keys)
 

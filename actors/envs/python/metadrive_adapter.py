@@ -10,9 +10,10 @@ both seed ranges of MetaDrive's generalisation protocol:
   the same scenario for every arm and seed, so evaluations are paired.
 
 The info dict is passed on as MetaDrive fills it (crash_vehicle, crash_object, out_of_road,
-arrive_dest, ...); the run config names which keys are failures (crash_info_keys,
-out_of_road_info_keys). Imported by bridge_server.py from this folder, so python_path is
-not needed for it; MetaDrive itself must be importable by env.python_executable.
+arrive_dest, ...); the run config names which keys are failures (env.python.crash_info_keys,
+env.python.out_of_road_info_keys). Imported by bridge_server.py from this folder, so
+env.python.path is not needed for it; MetaDrive itself must be importable by
+env.python.executable.
 """
 
 from metadrive.envs.metadrive_env import MetaDriveEnv

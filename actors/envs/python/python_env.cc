@@ -23,30 +23,31 @@ std::string CheckedName(const config::EnvConfig& config) {
   const auto bad = [](const std::string& field, const std::string& problem) {
     return std::invalid_argument("env." + field + ": " + problem + " (env.name 'python')");
   };
-  if (config.python_module().empty()) throw bad("python_module", "must name a Python module");
-  if (config.python_class().empty()) {
-    throw bad("python_class",
-              "must name a class or factory of module '" + config.python_module() + "'");
+  const config::PythonEnvConfig& python = config.python();
+  if (python.module().empty()) throw bad("python.module", "must name a Python module");
+  if (python.callable().empty()) {
+    throw bad("python.callable",
+              "must name a class or factory of module '" + python.module() + "'");
   }
-  if (!(config.python_timeout_s() > 0) || !std::isfinite(config.python_timeout_s())) {
-    throw bad("python_timeout_s", "must be positive and finite (got " +
-                                      std::to_string(config.python_timeout_s()) + ")");
+  if (!(python.timeout_s() > 0) || !std::isfinite(python.timeout_s())) {
+    throw bad("python.timeout_s",
+              "must be positive and finite (got " + std::to_string(python.timeout_s()) + ")");
   }
   if (config.max_episode_steps() < 0) {
     throw bad("max_episode_steps",
               "must be >= 0 (got " + std::to_string(config.max_episode_steps()) + ")");
   }
-  if (config.python_eval_episodes() < 0) {
-    throw bad("python_eval_episodes",
-              "must be >= 0 (got " + std::to_string(config.python_eval_episodes()) + ")");
+  if (python.eval_episodes() < 0) {
+    throw bad("python.eval_episodes",
+              "must be >= 0 (got " + std::to_string(python.eval_episodes()) + ")");
   }
-  return "python env '" + config.python_module() + "." + config.python_class() + "'";
+  return "python env '" + python.module() + "." + python.callable() + "'";
 }
 
 // Starts bridge_server.py; a failure to start is the environment's error.
-BridgeProcess StartServer(const std::string& name, const config::EnvConfig& config) {
+BridgeProcess StartServer(const std::string& name, const config::PythonEnvConfig& config) {
   try {
-    return BridgeProcess(name, {config.python_executable(), kServerScript, "--fd",
+    return BridgeProcess(name, {config.executable(), kServerScript, "--fd",
                                 std::to_string(BridgeProcess::kChildFd), "--proto-dir", kProtoDir});
   } catch (const BridgeProcessError& error) {
     throw PythonEnvError(error.what());
@@ -84,17 +85,19 @@ bool Nonzero(const google::protobuf::Map<std::string, double>& info,
 
 PythonEnv::PythonEnv(const config::EnvConfig& config)
     : name_(CheckedName(config)),
-      timeout_s_(config.python_timeout_s()),
-      process_(StartServer(name_, config)),
-      crash_keys_(config.crash_info_keys().begin(), config.crash_info_keys().end()),
-      out_of_road_keys_(config.out_of_road_info_keys().begin(),
-                        config.out_of_road_info_keys().end()),
-      score_key_(config.score_info_key()) {
+      timeout_s_(config.python().timeout_s()),
+      process_(StartServer(name_, config.python())),
+      crash_keys_(config.python().crash_info_keys().begin(),
+                  config.python().crash_info_keys().end()),
+      out_of_road_keys_(config.python().out_of_road_info_keys().begin(),
+                        config.python().out_of_road_info_keys().end()),
+      score_key_(config.python().score_info_key()) {
+  const config::PythonEnvConfig& python = config.python();
   bridge::Open& open = *request_.mutable_open();
-  open.set_module(config.python_module());
-  open.set_callable(config.python_class());
-  open.set_kwargs_json(config.python_kwargs());
-  for (const std::string& folder : config.python_path()) open.add_path(folder);
+  open.set_module(python.module());
+  open.set_callable(python.callable());
+  open.set_kwargs_json(python.kwargs());
+  for (const std::string& folder : python.path()) open.add_path(folder);
   for (const std::string& key : crash_keys_) open.add_info_keys(key);
   for (const std::string& key : out_of_road_keys_) open.add_info_keys(key);
   if (!score_key_.empty()) open.add_info_keys(score_key_);
@@ -125,7 +128,7 @@ PythonEnv::PythonEnv(const config::EnvConfig& config)
     action_half_width_.push_back(0.5 * (high - low));
   }
 
-  spec_.name = "python:" + config.python_module() + "." + config.python_class();
+  spec_.name = "python:" + python.module() + "." + python.callable();
   spec_.obs_dim = static_cast<int>(obs_dim);
   spec_.act_dim = act_dim;
   spec_.max_episode_steps =
@@ -138,10 +141,10 @@ PythonEnv::PythonEnv(const config::EnvConfig& config)
                                 "max_episode_steps); set env.max_episode_steps");
   }
   const int own = spaces.evaluation_episodes();
-  const int wanted = config.python_eval_episodes();
+  const int wanted = python.eval_episodes();
   if (own > 0 && wanted > own) {
     process_.Stop(kExitGraceS);
-    throw std::invalid_argument("env.python_eval_episodes: " + std::to_string(wanted) +
+    throw std::invalid_argument("env.python.eval_episodes: " + std::to_string(wanted) +
                                 " is more than the " + std::to_string(own) + " of " + name_ +
                                 "'s own evaluation set");
   }
@@ -258,7 +261,7 @@ StepResult PythonEnv::Step(const float* action, float* next_obs) {
   if (!score_key_.empty()) {
     const auto score = transition.info().find(score_key_);
     if (score == transition.info().end() || !std::isfinite(score->second)) {
-      Fail("step's info has no finite '" + score_key_ + "' (env.score_info_key)");
+      Fail("step's info has no finite '" + score_key_ + "' (env.python.score_info_key)");
     }
     result.score = score->second;
   }

@@ -4,10 +4,10 @@
 // request at a time (proto/unthrottle/bridge.proto). README.md beside this file says how to
 // write one, how to run one, and how MetaDrive is served.
 //
-// From config (config.proto EnvConfig): python_module and python_class name the callable
-// that makes the object, called with the keyword arguments of python_kwargs (JSON);
-// python_path goes in front of the child's sys.path; python_executable runs it. Each request
-// (start-up included) must be answered within python_timeout_s.
+// From config (config.proto, EnvConfig.python): module and callable name the callable that
+// makes the object, called with the keyword arguments of kwargs (JSON); path goes in front
+// of the child's sys.path; executable runs it. Each request (start-up included) must be
+// answered within timeout_s.
 //
 // The child is started by the constructor and ended by the destructor (Close, then a kill
 // after a short grace), and reaped in every case. Whatever goes wrong on the Python side (an
@@ -43,7 +43,7 @@ class PythonEnv : public Env {
   // high), max_episode_steps = env.max_episode_steps if > 0, else the object's own (its
   // spec.max_episode_steps or max_episode_steps); has_failures when any failure info key is
   // configured; name "python:<module>.<class>". Throws std::invalid_argument on a bad config
-  // (no module or class, neither step limit, python_eval_episodes beyond the object's own
+  // (no module or callable, neither step limit, python.eval_episodes beyond the object's own
   // set) and PythonEnvError when the object cannot be opened.
   explicit PythonEnv(const config::EnvConfig& config);
   ~PythonEnv() override;
@@ -53,14 +53,15 @@ class PythonEnv : public Env {
   void Reset(uint64_t seed, float* obs) override;
   // Clips the action to [-1, 1] and maps it linearly onto the action space's box, [-1, 1] to
   // [low, high] (identity for a [-1, 1] box), then env.step. reward = the step's reward;
-  // score = info[score_info_key] when that is set, else the reward. The episode is truncated when
-  // the object says so, or at max_episode_steps. failure = FAILURE_CRASH when an info value of
-  // crash_info_keys is nonzero, else FAILURE_OUT_OF_ROAD when one of out_of_road_info_keys is.
+  // score = info[python.score_info_key] when that is set, else the reward. The episode is
+  // truncated when the object says so, or at max_episode_steps. failure = FAILURE_CRASH when
+  // an info value of python.crash_info_keys is nonzero, else FAILURE_OUT_OF_ROAD when one of
+  // python.out_of_road_info_keys is.
   // Throws std::invalid_argument on a non-finite action, std::logic_error after the end of an
   // episode, PythonEnvError.
   StepResult Step(const float* action, float* next_obs) override;
 
-  // python_eval_episodes if > 0, else the size of the object's own evaluation set
+  // python.eval_episodes if > 0, else the size of the object's own evaluation set
   // (evaluation_episodes), else kDefaultEvaluationEpisodes.
   int EvaluationEpisodes() const override { return evaluation_episodes_; }
   // env.reset_evaluation(index) when the object has its own evaluation set, else
