@@ -123,7 +123,7 @@ config::RunConfig LoadRunForResume(const std::filesystem::path& run_dir) {
       throw std::runtime_error(checkpoint->string() + ": a checkpoint of run " +
                                read.config().run_id() + ", not of " + config.run_id());
   }
-  if (!checkpoint && replay::CompleteSnapshots(replay::SnapshotsDir(run_dir)).empty())
+  if (!HoldsSavedState(run_dir))
     throw std::runtime_error(run_dir.string() +
                              ": nothing to resume from (no learner checkpoint, no complete "
                              "replay snapshot)");
@@ -131,6 +131,11 @@ config::RunConfig LoadRunForResume(const std::filesystem::path& run_dir) {
     throw std::runtime_error(run_dir.string() + ": run " + config.run_id() +
                              " is complete (its curve has the final evaluation)");
   return config;
+}
+
+bool HoldsSavedState(const std::filesystem::path& run_dir) {
+  return learner::NewestCheckpoint(run_dir).has_value() ||
+         !replay::CompleteSnapshots(replay::SnapshotsDir(run_dir)).empty();
 }
 
 std::optional<msg::EvalResult> FinalEvaluation(const std::filesystem::path& run_dir) {

@@ -57,6 +57,10 @@ void PrepareRunFolder(const config::RunConfig& resolved, const std::filesystem::
 // Throws ConfigError (config) or std::runtime_error (state) naming what is wrong.
 config::RunConfig LoadRunForResume(const std::filesystem::path& run_dir);
 
+// Whether the folder holds saved state of a run: a learner checkpoint or a complete replay
+// snapshot. Such a folder is resumed or refused, never prepared afresh (which would remove it).
+bool HoldsSavedState(const std::filesystem::path& run_dir);
+
 // The final evaluation on <run_dir>/curve.csv, or nullopt when the run there has not finished
 // (or there is none).
 std::optional<msg::EvalResult> FinalEvaluation(const std::filesystem::path& run_dir);

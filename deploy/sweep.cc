@@ -70,12 +70,11 @@ SweepStart FindEarlierRun(const SweepRun& run, int jobs) {
                       "); remove the folder or choose another study folder");
   }
   if (FinalEvaluation(run.run_dir)) return SweepStart::kCompleted;
-  try {
-    LoadRunForResume(run.run_dir);
-    return SweepStart::kResumed;
-  } catch (const std::exception&) {
-    return SweepStart::kFresh;  // started but nothing saved yet: PrepareRunFolder clears it
-  }
+  // Started but nothing saved yet: PrepareRunFolder clears it. Saved state that cannot be
+  // resumed is an error (LoadRunForResume says why), not a reason to remove it.
+  if (!HoldsSavedState(run.run_dir)) return SweepStart::kFresh;
+  LoadRunForResume(run.run_dir);
+  return SweepStart::kResumed;
 }
 
 RunOutcome ReadCompletedRun(const SweepRun& run) {

@@ -105,6 +105,23 @@ TEST(StudyCommand, InterruptedStudyRunAgainContinuesWhereItStopped) {
   ASSERT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 130) << first;
   ASSERT_FALSE(std::filesystem::exists(base / "cut" / "report.txt")) << first;
 
+  // A run folder it cannot read (here a config of before env.pendulum moved) is refused with
+  // the reason, and what it saved stays.
+  const auto cut_run = base / "cut" / "runs" / "baseline-s1";
+  const std::string config_text = Slurp(cut_run / "config.txtpb");
+  std::ofstream(cut_run / "config.txtpb", std::ios::app) << "env { pendulum_g: 10 }\n";
+  const auto saved = std::distance(std::filesystem::directory_iterator(cut_run / "checkpoints"),
+                                   std::filesystem::directory_iterator());
+  ASSERT_GT(saved, 0);
+  EXPECT_NE(RunUnthrottle(study, base / "refused.log"), 0);
+  EXPECT_NE(Slurp(base / "refused.log").find("env.pendulum_g is now env.pendulum.g"),
+            std::string::npos)
+      << Slurp(base / "refused.log");
+  EXPECT_EQ(std::distance(std::filesystem::directory_iterator(cut_run / "checkpoints"),
+                          std::filesystem::directory_iterator()),
+            saved);
+  std::ofstream(cut_run / "config.txtpb", std::ios::trunc) << config_text;
+
   ASSERT_EQ(RunUnthrottle(study, base / "second.log"), 0) << Slurp(base / "second.log");
   const std::string second = Slurp(base / "second.log");
   EXPECT_GE(Count(second, "over every launch: resumed"), 1u) << second;

@@ -32,18 +32,12 @@ namespace {
 
 constexpr double kProgressEvery_s = 30;
 
-// Whether `run_dir` holds a run that `unthrottle run --resume` can continue; says why not
-// when it holds one that cannot be.
+// Whether `run_dir` holds a run to continue. Saved state that cannot be resumed throws
+// (LoadRunForResume names the problem) rather than being started afresh, which would remove it.
 bool Resumable(const std::filesystem::path& run_dir) {
-  if (!std::filesystem::exists(run_dir / "config.txtpb")) return false;
-  try {
-    deploy::LoadRunForResume(run_dir);
-    return true;
-  } catch (const std::exception& error) {
-    std::cout << "drive-warm: the run in " << run_dir.string() << " has nothing to continue from ("
-              << error.what() << "); starting it afresh" << std::endl;
-    return false;
-  }
+  if (!deploy::HoldsSavedState(run_dir)) return false;
+  deploy::LoadRunForResume(run_dir);
+  return true;
 }
 
 // One line about every kProgressEvery_s seconds: a warm run takes hours.
