@@ -18,6 +18,9 @@
       <ParticipantIndex>auto</ParticipantIndex>
       <!-- Every run's processes and every test on the machine take one index each. -->
       <MaxAutoParticipantIndex>119</MaxAutoParticipantIndex>
+      <!-- How long a silent participant (killed, cut off) counts as alive; see README.md
+           "Leases and dead readers" for why 3 s. -->
+      <LeaseDuration>3s</LeaseDuration>
       <Peers>
         <Peer address="127.0.0.1"/>
       </Peers>

@@ -15,6 +15,9 @@
     <Discovery>
       <ParticipantIndex>auto</ParticipantIndex>
       <MaxAutoParticipantIndex>119</MaxAutoParticipantIndex>
+      <!-- How long a silent participant (killed, cut off) counts as alive; see README.md
+           "Leases and dead readers" for why 3 s. -->
+      <LeaseDuration>3s</LeaseDuration>
     </Discovery>
     <Internal>
       <SocketReceiveBufferSize min="default" max="4MiB"/>

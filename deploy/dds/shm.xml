@@ -16,6 +16,9 @@
     <Discovery>
       <ParticipantIndex>auto</ParticipantIndex>
       <MaxAutoParticipantIndex>119</MaxAutoParticipantIndex>
+      <!-- How long a silent participant (killed, cut off) counts as alive; see README.md
+           "Leases and dead readers" for why 3 s. -->
+      <LeaseDuration>3s</LeaseDuration>
       <Peers>
         <Peer address="127.0.0.1"/>
       </Peers>

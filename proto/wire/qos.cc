@@ -29,6 +29,8 @@ Qos Common(const TopicSpec& topic) {
 
 Qos WriterQos(const TopicSpec& topic) {
   Qos qos = Common(topic);
+  if (topic.kind == TopicKind::kData && topic.writer_depth > 0)
+    dds_qset_history(qos.get(), DDS_HISTORY_KEEP_LAST, topic.writer_depth);
   if (topic.kind == TopicKind::kLatestState) {
     dds_qset_durability_service(qos.get(), /*service_cleanup_delay=*/0, DDS_HISTORY_KEEP_LAST,
                                 /*history_depth=*/1, DDS_LENGTH_UNLIMITED, DDS_LENGTH_UNLIMITED,

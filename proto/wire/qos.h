@@ -17,7 +17,8 @@ struct QosDeleter {
 using Qos = std::unique_ptr<dds_qos_t, QosDeleter>;
 
 // Reliable with `topic.max_blocking`; kLatestState: transient-local, keep-last 1 and a
-// durability service of keep-last 1; kData: volatile, keep-all. A keep-all writer is bounded
+// durability service of keep-last 1; kData: volatile, keep-all (keep-last `writer_depth` when
+// that is set: then no reader holds the writer back). A keep-all writer is bounded
 // by Cyclone's writer-history watermarks (bytes not yet acknowledged, Internal/Watermarks in
 // the profile) and, through acknowledgements, by its readers' resource limits.
 Qos WriterQos(const TopicSpec& topic);

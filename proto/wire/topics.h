@@ -25,6 +25,15 @@ struct TopicSpec {
   // The longest a publish waits for readers to make room (kData) or to acknowledge
   // (kLatestState, rarely) before it fails with WireError.
   std::chrono::milliseconds max_blocking = std::chrono::seconds(10);
+  // kData: what the writer keeps for readers that have not acknowledged. 0: every sample
+  // (keep-all), so a reader that stops acknowledging (its process killed, its host cut off)
+  // holds the writer back at its watermark until DDS declares that reader's participant gone
+  // (the lease, deploy/dds/README.md). N > 0: the newest N (keep-last), so no reader ever
+  // holds the writer back; a reader that falls N samples behind loses the older ones (gaps).
+  // For topics whose messages are sent again anyway: credit (republished), evaluation
+  // snapshots (resent until answered). N x message size must stay below the writer's
+  // watermark (Internal/Watermarks/WhcHigh, 500 kB), or a silent reader blocks it again.
+  int32_t writer_depth = 0;
 };
 
 // Who a reader is. Writers count either kind among their matched readers (WaitForMatched), so
@@ -44,12 +53,21 @@ enum class ReaderKind {
 inline constexpr int32_t kObserverDepth = 256;
 
 inline constexpr TopicSpec kWeightsTopic{"weights", TopicKind::kLatestState};
-inline constexpr TopicSpec kCreditTopic{"credit", TopicKind::kData};
+// The replay republishes every actor's credit every 200 ms: a lost one costs nothing, and a
+// dead actor's reader must not hold back the living actors' credit.
+inline constexpr TopicSpec kCreditTopic{"credit", TopicKind::kData, /*max_samples=*/1024,
+                                        /*max_blocking=*/std::chrono::seconds(10),
+                                        /*writer_depth=*/256};
 inline constexpr TopicSpec kTransitionsTopic{"transitions", TopicKind::kData};
 inline constexpr TopicSpec kEpisodesTopic{"episodes", TopicKind::kData};
 inline constexpr TopicSpec kSampleRequestsTopic{"sample_requests", TopicKind::kData};
 inline constexpr TopicSpec kSampleBatchesTopic{"sample_batches", TopicKind::kData};
-inline constexpr TopicSpec kEvalSnapshotsTopic{"eval_snapshots", TopicKind::kData};
+// The learner resends a snapshot until its result comes back, and a driving policy's snapshot
+// is about 300 kB: one kept, so a dead evaluator never blocks the learner.
+inline constexpr TopicSpec kEvalSnapshotsTopic{"eval_snapshots", TopicKind::kData,
+                                               /*max_samples=*/1024,
+                                               /*max_blocking=*/std::chrono::seconds(10),
+                                               /*writer_depth=*/1};
 inline constexpr TopicSpec kEvalResultsTopic{"eval_results", TopicKind::kData};
 inline constexpr TopicSpec kStatsTopic{"stats", TopicKind::kData};
 inline constexpr TopicSpec kControlTopic{"control", TopicKind::kData};

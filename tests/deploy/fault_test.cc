@@ -1,20 +1,30 @@
-// Faults in process mode: the evaluator, the learner and the replay each killed with SIGKILL
-// mid-run, and a hung evaluator (SIGSTOP): the launcher restarts the role from its state, the
-// run completes, the fault is reported (RunOutcome::faults, faults.txt), and the counters
-// prove that nothing was lost or counted twice.
+// Faults in process mode: an actor, the evaluator, the learner and the replay each killed with
+// SIGKILL mid-run, and a hung evaluator (SIGSTOP): the launcher restarts the role from its
+// state, the run completes, the fault is reported (RunOutcome::faults, faults.txt), and the
+// counters prove that nothing was lost or counted twice. A dead actor or evaluator must not
+// stall the living roles (deploy/dds/README.md "Leases and dead readers"): their progress after
+// the kill is measured from the stats, as a monitor reads them, and printed; so is the time a
+// restarted learner or replay takes to bring the updates back to where they were.
 
 #include <gtest/gtest.h>
 #include <signal.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <map>
+#include <mutex>
+#include <optional>
 #include <set>
 #include <sstream>
 #include <thread>
+#include <vector>
 
 #include "deploy/curve_file.h"
 #include "deploy/launcher.h"
+#include "proto/wire/pubsub.h"
+#include "proto/wire/topics.h"
 #include "tests/deploy/run_test_util.h"
 
 namespace unthrottle::deploy {
@@ -32,10 +42,132 @@ using testing::TempDir;
 constexpr int64_t kSteps = 6000;
 constexpr int64_t kLearningStarts = 300;
 
+// How long a living role may go without progress after another one died: about 1 s is the
+// goal, 3 s leaves room for a loaded 2-core machine.
+constexpr double kStallBoundS = 3.0;
+
+// Every role's stats during a run, with the time each arrived, read as a monitor reads them
+// (an observer: it never slows the run).
+class StatsWatch {
+ public:
+  explicit StatsWatch(const std::string& run_id)
+      : participant_(Options(run_id)),
+        stats_(participant_, wire::kStatsTopic, wire::ReaderKind::kObserver),
+        thread_([this] { Watch(); }) {}
+  ~StatsWatch() {
+    stop_ = true;
+    thread_.join();
+  }
+
+  // The longest `role`'s value `key` went without growing after `since`: from `since` to its
+  // first growth, or between two growths, up to its last (the end of the run is no stall).
+  // Stats come about once a second, so a role that never stalls shows about 1 s.
+  std::optional<double> LongestStall(const std::string& role, const std::string& key,
+                                     Clock::time_point since) const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    std::optional<double> previous;
+    Clock::time_point last_growth = since;
+    std::optional<double> longest;
+    for (const Sample& sample : samples_) {
+      if (sample.role != role) continue;
+      const auto value = sample.values.find(key);
+      if (value == sample.values.end()) continue;
+      const bool grew = previous && value->second > *previous;
+      previous = value->second;
+      if (sample.at <= since || !grew) continue;
+      longest = std::max(longest.value_or(0),
+                         std::chrono::duration<double>(sample.at - last_growth).count());
+      last_growth = sample.at;
+    }
+    return longest;
+  }
+
+  // Seconds from `since` until `role`'s value `key` first passed the one its last stats
+  // before `since` showed (0 when none came before); nullopt when it never did.
+  std::optional<double> SecondsToPass(const std::string& role, const std::string& key,
+                                      Clock::time_point since) const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    double before = 0;
+    for (const Sample& sample : samples_) {
+      if (sample.role != role) continue;
+      const auto value = sample.values.find(key);
+      if (value == sample.values.end()) continue;
+      if (sample.at <= since) {
+        before = value->second;
+      } else if (value->second > before) {
+        return std::chrono::duration<double>(sample.at - since).count();
+      }
+    }
+    return std::nullopt;
+  }
+
+ private:
+  struct Sample {
+    Clock::time_point at;
+    std::string role;
+    std::map<std::string, double> values;
+  };
+
+  static wire::ParticipantOptions Options(const std::string& run_id) {
+    wire::ParticipantOptions options;
+    options.run_id = run_id;
+    options.sender = "test";
+    return options;
+  }
+
+  void Watch() {
+    while (!stop_) {
+      auto received = stats_.Take(std::chrono::milliseconds(20));
+      if (!received) continue;
+      Sample sample{Clock::now(), received->message.role(), {}};
+      for (const auto& [key, value] : received->message.values()) sample.values[key] = value;
+      std::lock_guard<std::mutex> lock(mutex_);
+      samples_.push_back(std::move(sample));
+    }
+  }
+
+  wire::Participant participant_;
+  wire::Subscriber<msg::Stats> stats_;
+  mutable std::mutex mutex_;
+  std::vector<Sample> samples_;
+  std::atomic<bool> stop_{false};
+  std::thread thread_;  // last: it starts once the rest exists
+};
+
+// Prints the longest `role`'s `key` went without growing after the kill, and returns it (a
+// large value when it never grew).
+double ReportStallAfterKill(const StatsWatch& watch, const std::string& role,
+                            const std::string& key, Clock::time_point killed) {
+  const std::optional<double> seconds = watch.LongestStall(role, key, killed);
+  if (seconds) {
+    std::printf("%s %s: longest time without growth after the kill %.2f s\n", role.c_str(),
+                key.c_str(), *seconds);
+  } else {
+    std::printf("%s %s never grew after the kill\n", role.c_str(), key.c_str());
+  }
+  return seconds.value_or(1e9);
+}
+
+// Prints how long `role`'s `key` took after the kill to pass where it stood, and returns it
+// (a large value when it never did).
+double ReportProgressAfterKill(const StatsWatch& watch, const std::string& role,
+                               const std::string& key, Clock::time_point killed) {
+  const std::optional<double> seconds = watch.SecondsToPass(role, key, killed);
+  if (seconds) {
+    std::printf("%s %s passed its value at the kill %.2f s after it\n", role.c_str(), key.c_str(),
+                *seconds);
+  } else {
+    std::printf("%s %s never passed its value at the kill\n", role.c_str(), key.c_str());
+  }
+  return seconds.value_or(1e9);
+}
+
 // Runs `options` on a thread; once `steps` were collected, sends `signal` to the role process
-// `executable`. Returns the outcome.
+// `executable` (with `arguments` among its arguments) and sets `signalled_at`. Returns the
+// outcome.
 RunOutcome RunAndSignal(LaunchOptions options, const std::string& executable, int signal,
-                        uint64_t steps) {
+                        uint64_t steps, Clock::time_point* signalled_at = nullptr,
+                        const std::vector<std::string>& arguments = {}) {
   std::atomic<uint64_t> collected{0};
   options.on_progress = [&](const RunProgress& progress) { collected = progress.env_steps; };
   RunOutcome outcome;
@@ -50,11 +182,14 @@ RunOutcome RunAndSignal(LaunchOptions options, const std::string& executable, in
   const auto deadline = Clock::now() + std::chrono::seconds(120);
   pid_t victim = -1;
   while (Clock::now() < deadline && !error) {
-    if (collected >= steps && (victim = testing::FindRole(options.run_dir, executable)) > 0) break;
+    if (collected >= steps &&
+        (victim = testing::FindRole(options.run_dir, executable, arguments)) > 0)
+      break;
     std::this_thread::sleep_for(std::chrono::milliseconds(5));
   }
   EXPECT_GT(victim, 0) << "no " << executable << " process found for " << options.run_dir;
   if (victim > 0) kill(victim, signal);
+  if (signalled_at != nullptr) *signalled_at = Clock::now();
   run.join();
   if (error) std::rethrow_exception(error);
   return outcome;
@@ -100,8 +235,50 @@ void ExpectCompleteCounts(const RunOutcome& outcome) {
 LaunchOptions ProcessRun(const TempDir& dir, uint64_t seed) {
   LaunchOptions options;
   options.config = SmallToyRun(seed, kSteps, "process");
+  options.config.set_run_id("fault-" + std::to_string(getpid()) + "-" + std::to_string(seed));
   options.run_dir = dir.path() / "run";
   return options;
+}
+
+// Two actors that run ahead of the learner (as the user run did): neither waits for
+// the other's steps, so one's death shows at once in the other's progress if it stalls.
+LaunchOptions FreeRunningProcessRun(const TempDir& dir, uint64_t seed) {
+  LaunchOptions options = ProcessRun(dir, seed);
+  options.config.mutable_actor()->set_num_actors(2);
+  options.config.mutable_actor()->set_max_weight_lag(32);
+  options.config.mutable_replay()->set_max_step_lead(256);
+  return options;
+}
+
+TEST(Faults, KilledActorStallsNeitherTheOtherActorNorTheLearner) {
+  TempDir dir("fault-actor");
+  const LaunchOptions options = FreeRunningProcessRun(dir, /*seed=*/15);
+  StatsWatch watch(options.config.run_id());
+  Clock::time_point killed;
+  const RunOutcome outcome =
+      RunAndSignal(options, "unthrottle-actor", SIGKILL, 1500, &killed, {"--actor-id", "0"});
+  ASSERT_TRUE(outcome.completed);
+  ExpectOneFault(outcome, "actor/0", "restarted from the replay's credit");
+  EXPECT_LT(ReportStallAfterKill(watch, "actor/1", "actor_steps", killed), kStallBoundS);
+  EXPECT_LT(ReportStallAfterKill(watch, "learner", "updates", killed), kStallBoundS);
+  ExpectCompleteCounts(outcome);
+  EXPECT_EQ(Stat(outcome, "replay", "rows_inserted"), kSteps);
+  // The killed actor's last batch may reach the replay after its successor started from an
+  // older credit; the successor's copy is refused as a repeat, never stored.
+  EXPECT_LE(Stat(outcome, "replay", "duplicate_batches"), 1);
+}
+
+TEST(Faults, KilledEvaluatorStallsNoUpdate) {
+  TempDir dir("fault-evaluator-stall");
+  const LaunchOptions options = FreeRunningProcessRun(dir, /*seed=*/16);
+  StatsWatch watch(options.config.run_id());
+  Clock::time_point killed;
+  const RunOutcome outcome = RunAndSignal(options, "unthrottle-evaluator", SIGKILL, 1500, &killed);
+  ASSERT_TRUE(outcome.completed);
+  ExpectOneFault(outcome, "evaluator", "restarted after");
+  EXPECT_LT(ReportStallAfterKill(watch, "learner", "updates", killed), kStallBoundS);
+  ExpectFullCurve(outcome.run_dir);
+  ExpectCompleteCounts(outcome);
 }
 
 TEST(Faults, KilledEvaluatorIsRestartedAndEveryEvaluationIsOnTheCurveOnce) {
@@ -119,8 +296,12 @@ TEST(Faults, KilledLearnerRestartsFromItsCheckpointAndTheRunCompletes) {
   TempDir dir("fault-learner");
   LaunchOptions options = ProcessRun(dir, /*seed=*/12);
   options.config.mutable_sac()->set_checkpoint_every(100);
-  const RunOutcome outcome = RunAndSignal(options, "unthrottle-learner", SIGKILL, 900);
+  StatsWatch watch(options.config.run_id());
+  Clock::time_point killed;
+  const RunOutcome outcome = RunAndSignal(options, "unthrottle-learner", SIGKILL, 900, &killed);
   ASSERT_TRUE(outcome.completed);
+  // The recovery: a new learner process, its checkpoint, the updates since it done again.
+  ReportProgressAfterKill(watch, "learner", "updates", killed);
   ExpectOneFault(outcome, "learner", "restarted from learner-");
   ExpectFullCurve(outcome.run_dir);
   ExpectCompleteCounts(outcome);
@@ -130,8 +311,13 @@ TEST(Faults, KilledReplayIsRestartedFromItsSnapshotAndNoAcknowledgedTransitionIs
   TempDir dir("fault-replay");
   LaunchOptions options = ProcessRun(dir, /*seed=*/13);
   options.config.mutable_replay()->set_snapshot_every_s(0.5);
-  const RunOutcome outcome = RunAndSignal(options, "unthrottle-replay", SIGKILL, 900);
+  StatsWatch watch(options.config.run_id());
+  Clock::time_point killed;
+  const RunOutcome outcome = RunAndSignal(options, "unthrottle-replay", SIGKILL, 900, &killed);
   ASSERT_TRUE(outcome.completed);
+  // The recovery: a new replay from its snapshot, the actors' resends, the learner's requests
+  // asked again (LearnerCore::kRequestResend).
+  ReportStallAfterKill(watch, "learner", "updates", killed);
   ExpectOneFault(outcome, "replay", "restarted from snapshot-");
   ExpectFullCurve(outcome.run_dir);
   ExpectCompleteCounts(outcome);

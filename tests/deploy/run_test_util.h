@@ -8,6 +8,7 @@
 #include <fstream>
 #include <sstream>
 #include <string>
+#include <vector>
 
 #include "unthrottle/checkpoint.pb.h"
 #include "unthrottle/config.pb.h"
@@ -48,8 +49,12 @@ inline config::RunConfig SmallDriveRun(int64_t steps, int64_t eval_every, int wi
 }
 
 // The pid of the running role process of the run in `run_dir` whose executable is
-// `executable` ("unthrottle-learner"), or -1.
-inline pid_t FindRole(const std::filesystem::path& run_dir, const std::string& executable) {
+// `executable` ("unthrottle-learner") and whose arguments include the consecutive `arguments`
+// (e.g. {"--actor-id", "1"}), or -1.
+inline pid_t FindRole(const std::filesystem::path& run_dir, const std::string& executable,
+                      const std::vector<std::string>& arguments = {}) {
+  std::string wanted;
+  for (const std::string& argument : arguments) wanted += std::string(1, '\0') + argument;
   for (const auto& entry : std::filesystem::directory_iterator("/proc")) {
     const std::string name = entry.path().filename().string();
     if (name.find_first_not_of("0123456789") != std::string::npos) continue;
@@ -58,7 +63,8 @@ inline pid_t FindRole(const std::filesystem::path& run_dir, const std::string& e
     // argv[0] is the executable's path; arguments are NUL-separated.
     const std::string program = cmdline.substr(0, cmdline.find('\0'));
     if (std::filesystem::path(program).filename() == executable &&
-        cmdline.find(run_dir.string()) != std::string::npos)
+        cmdline.find(run_dir.string()) != std::string::npos &&
+        cmdline.find(wanted + std::string(1, '\0')) != std::string::npos)
       return static_cast<pid_t>(std::stol(name));
   }
   return -1;

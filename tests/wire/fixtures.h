@@ -19,6 +19,16 @@ inline constexpr TopicSpec kEchoReplyTopic{"echo_reply", TopicKind::kData};
 inline constexpr TopicSpec kStallTopic{"stall", TopicKind::kData, /*max_samples=*/4,
                                        /*max_blocking=*/std::chrono::milliseconds(200)};
 
+// wire_peer's reader that takes nothing but has room for everything sent: it acknowledges
+// while its process runs. The same topic kept-all and kept-last by the writer.
+inline constexpr TopicSpec kSilentKeepAllTopic{"silent_keep_all", TopicKind::kData,
+                                               /*max_samples=*/100000,
+                                               /*max_blocking=*/std::chrono::milliseconds(500)};
+inline constexpr TopicSpec kSilentKeepLastTopic{"silent_keep_last", TopicKind::kData,
+                                                /*max_samples=*/100000,
+                                                /*max_blocking=*/std::chrono::milliseconds(500),
+                                                /*writer_depth=*/1};
+
 // A run id no other test (or test process) on the machine uses: tag and pid and a counter.
 std::string UniqueRunId(const std::string& tag);
 

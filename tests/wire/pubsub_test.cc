@@ -180,6 +180,10 @@ TEST_F(PubSub, QosFollowsTheTopicKind) {
   EXPECT_EQ(durability(data_writer.get()), DDS_DURABILITY_VOLATILE);
   EXPECT_EQ(history(data_writer.get()).first, DDS_HISTORY_KEEP_ALL);
   EXPECT_EQ(reliability(data_writer.get()), std::make_pair(DDS_RELIABILITY_RELIABLE, DDS_SECS(10)));
+  // A topic with a writer depth: kept-last for its writer only; its readers keep all.
+  EXPECT_EQ(history(WriterQos(kCreditTopic).get()),
+            std::make_pair(DDS_HISTORY_KEEP_LAST, kCreditTopic.writer_depth));
+  EXPECT_EQ(history(ReaderQos(kCreditTopic).get()).first, DDS_HISTORY_KEEP_ALL);
 
   // What the reader was really created with, and the partition it lives in.
   Subscriber<msg::TransitionBatch> subscriber(receiver_, kTransitionsTopic);

@@ -1,7 +1,9 @@
 // Exchanges with a second process (wire_peer) over the loopback profile.
 
 #include <gtest/gtest.h>
+#include <signal.h>
 
+#include <optional>
 #include <vector>
 
 #include "proto/wire/error.h"
@@ -124,6 +126,49 @@ TEST(TwoProcesses, PublishToAStalledReaderThrowsNamingTheTopic) {
   }
   EXPECT_NE(error.find("topic stall"), std::string::npos) << error;
   EXPECT_NE(error.find("could not complete within 200 ms"), std::string::npos) << error;
+}
+
+// Publishes 100 KB sample batches to a wire_peer reader on `topic`, stops the peer's process
+// (SIGSTOP: its reader stays matched and never acknowledges again, as a killed process's does
+// until its lease ends) and publishes `count` more. Returns the seconds those took, or nullopt
+// when one failed (blocked past the topic's max_blocking).
+std::optional<double> PublishPastAStoppedReader(const TopicSpec& topic, int count) {
+  const std::string run = UniqueRunId("silent");
+  Participant participant(Options(run, "replay"));
+  Publisher<msg::SampleBatch> publisher(participant, topic);
+  PeerProcess peer({"listen", run, topic.name});
+  EXPECT_EQ(peer.ReadLine(seconds(20)), "ready");
+  EXPECT_TRUE(WaitForMatched(publisher, 1, seconds(5)));
+  const msg::SampleBatch batch = testing::LargeSampleBatch(1, 100 * 1024);
+  publisher.Publish(batch);
+  EXPECT_TRUE(publisher.WaitForAcknowledgments(seconds(5)));
+  EXPECT_EQ(kill(peer.pid(), SIGSTOP), 0);
+  const auto start = Clock::now();
+  std::optional<double> took;
+  try {
+    for (int i = 0; i < count; ++i) publisher.Publish(batch);
+    took = std::chrono::duration<double>(Clock::now() - start).count();
+  } catch (const WireError& error) {
+    std::printf("%s: %s\n", topic.name, error.what());
+  }
+  EXPECT_EQ(publisher.MatchedReaders(), 1) << "the stopped reader's lease ended during the test";
+  kill(peer.pid(), SIGKILL);
+  return took;
+}
+
+// What a killed actor's credit reader or a killed evaluator's snapshot reader does to its
+// writer (deploy/dds/README.md "Leases and dead readers"): a kept-all writer blocks on it at
+// its watermark, a kept-last one goes on.
+TEST(TwoProcesses, KeptLastWriterIsNotHeldBackByAReaderThatStoppedAcknowledging) {
+  const std::optional<double> took = PublishPastAStoppedReader(testing::kSilentKeepLastTopic, 40);
+  ASSERT_TRUE(took) << "a kept-last writer blocked on a reader that stopped";
+  std::printf("40 x 100 KB past a stopped reader in %.3f s\n", *took);
+  EXPECT_LT(*took, 2.0);
+}
+
+TEST(TwoProcesses, KeptAllWriterBlocksOnAReaderThatStoppedAcknowledging) {
+  EXPECT_FALSE(PublishPastAStoppedReader(testing::kSilentKeepAllTopic, 40))
+      << "4 MB went past a stopped reader: the watermark that blocks a kept-all writer is gone";
 }
 
 }  // namespace

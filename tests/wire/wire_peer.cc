@@ -13,6 +13,9 @@
 //                                        "published LAST", then stay for 30 s
 //   wire_peer stall RUN                  read kStallTopic but never take; print "ready" once
 //                                        a writer matched, then stay for 30 s
+//   wire_peer listen RUN TOPIC           read kSilentKeepAllTopic or kSilentKeepLastTopic
+//                                        (TOPIC: its name) without taking; print "ready" once
+//                                        a writer matched, then stay for 30 s
 //   wire_peer beacon SECONDS RUN...      in each run (as sender "peer:RUN"), publish a toy
 //                                        batch every 10 ms on `transitions` for SECONDS;
 //                                        print "ready" first
@@ -93,6 +96,16 @@ int Stall(const std::string& run_id) {
   return 0;
 }
 
+int Listen(const std::string& run_id, const std::string& topic) {
+  Participant participant(Options(run_id, "peer", g_profile));
+  Subscriber<msg::SampleBatch> subscriber(
+      participant, topic == kSilentKeepLastTopic.name ? kSilentKeepLastTopic : kSilentKeepAllTopic);
+  if (!WaitForMatched(subscriber, 1, kMatchTimeout)) return 2;
+  Say("ready");
+  std::this_thread::sleep_for(std::chrono::seconds(30));
+  return 0;
+}
+
 int Beacon(double seconds, const std::vector<std::string>& run_ids) {
   std::vector<std::unique_ptr<Participant>> participants;
   std::vector<std::unique_ptr<Publisher<msg::TransitionBatch>>> publishers;
@@ -124,6 +137,7 @@ int Main(int argc, char** argv) {
   if (args.size() == 4 && args[0] == "latest")
     return Latest(args[1], std::stoull(args[2]), std::stoull(args[3]));
   if (args.size() == 2 && args[0] == "stall") return Stall(args[1]);
+  if (args.size() == 3 && args[0] == "listen") return Listen(args[1], args[2]);
   if (args.size() >= 3 && args[0] == "beacon")
     return Beacon(std::stod(args[1]), {args.begin() + 2, args.end()});
   std::fprintf(stderr, "usage: see the top of tests/wire/wire_peer.cc\n");
