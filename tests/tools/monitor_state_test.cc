@@ -161,6 +161,32 @@ TEST_F(RunStateTest, ReplayRatesProgressAndTimeLeftComeFromItsCounters) {
   EXPECT_DOUBLE_EQ(*snapshot.progress.eta_s, 8000.0 / 500);
 }
 
+// The actors' steps lead the replay's (a driving actor holds transitions back, a batch is in
+// flight): a rate over readings of both counters would count that difference as steps.
+TEST_F(RunStateTest, ProgressRateCountsTheReplaysStepsAloneOnceItReports) {
+  state_.SetFolder(TwoActors());
+  Send("actor/0", milliseconds(0), {{"actor_steps", 5000}, {"steps_per_s", 200}});
+  Send("actor/1", milliseconds(0), {{"actor_steps", 5000}, {"steps_per_s", 200}});
+  EXPECT_FALSE(state_.Snapshot(start_ + milliseconds(0)).progress.steps_per_s);
+  for (int second = 1; second <= 4; ++second) {
+    Send("replay", milliseconds(1000 * second - 500), {{"collected_total", 9000 + 400 * second}});
+    for (const char* actor : {"actor/0", "actor/1"})
+      Send(actor, milliseconds(1000 * second),
+           {{"actor_steps", 5000 + 200 * second}, {"steps_per_s", 200}});
+  }
+  const RunSnapshot snapshot = state_.Snapshot(start_ + milliseconds(4000));
+  EXPECT_EQ(snapshot.progress.env_steps, 10600u);
+  EXPECT_DOUBLE_EQ(*snapshot.progress.steps_per_s, 400);
+  // The actors' own rates, summed: the same steps, over their last second.
+  EXPECT_DOUBLE_EQ(snapshot.actors.steps_per_s, 400);
+}
+
+TEST_F(RunStateTest, ProgressRateComesFromTheActorsUntilAReplayReports) {
+  Send("actor/0", milliseconds(0), {{"actor_steps", 100}});
+  Send("actor/0", milliseconds(2000), {{"actor_steps", 700}});
+  EXPECT_DOUBLE_EQ(*state_.Snapshot(start_ + milliseconds(2000)).progress.steps_per_s, 300);
+}
+
 TEST_F(RunStateTest, PolicyLagIsOverTheActorsThatAreUp) {
   Send("actor/0", milliseconds(0), {{"policy_lag", 9}});
   Send("actor/1", milliseconds(3000), {{"policy_lag", 1}, {"steps_per_s", 100}});

@@ -96,7 +96,9 @@ std::string ProgressLine(const RunSnapshot& run) {
   if (progress.total_steps) line << " / " << *progress.total_steps;
   line << " steps";
   if (!progress.total_steps && progress.fraction) line << " (progress by learner updates)";
-  if (progress.steps_per_s) line << "   " << Number(progress.steps_per_s) << " steps/s";
+  if (progress.steps_per_s)
+    line << "   " << Number(progress.steps_per_s)
+         << Printf(" steps/s (last %.0f s)", kProgressRateWindowS);
   if (progress.eta_s) line << "   ~" << Duration(*progress.eta_s) << " left";
   if (progress.running_s) line << "   running " << Duration(*progress.running_s);
   return line.str();
@@ -162,7 +164,7 @@ std::string RoleDetails(const RunSnapshot& run, const RoleView& role) {
 std::string LagLine(const ActorsView& actors) {
   std::ostringstream line;
   line << "actors    " << actors.up << "/" << actors.expected << " up   "
-       << Number(actors.steps_per_s) << " steps/s   " << actors.episodes
+       << Number(actors.steps_per_s) << " steps/s (last 1 s)   " << actors.episodes
        << " episodes   policy lag";
   if (actors.lag_min)
     line << " min " << Number(actors.lag_min) << "  mean " << Number(actors.lag_mean, "%.1f")

@@ -44,9 +44,12 @@ struct RoleView {
 
 struct ActorsView {
   int up = 0;
-  int expected = 0;        // config's num_actors, or the actors seen when it is unknown
-  double steps_per_s = 0;  // summed over the actors that are up
-  uint64_t episodes = 0;   // episodes ended, summed over every actor's last stats
+  int expected = 0;  // config's num_actors, or the actors seen when it is unknown
+  // The sum over the actors that are up of each one's own steps_per_s: its steps over its
+  // last stats interval (about 1 s), as it measured them. It follows a change of pace at
+  // once; ProgressView::steps_per_s counts the same steps over a longer window.
+  double steps_per_s = 0;
+  uint64_t episodes = 0;  // episodes ended, summed over every actor's last stats
   // Updates between the policy each up actor acts with and the one the protocol calls for.
   std::optional<double> lag_min, lag_mean, lag_max;
 };
@@ -92,13 +95,22 @@ struct CurvePoint {
   bool final = false;
 };
 
+// The progress rate's window, in seconds of the monitor's own clock.
+inline constexpr double kProgressRateWindowS = 10;
+
 struct ProgressView {
-  uint64_t env_steps = 0;               // the replay's inserted_total, else the actors' sum
+  // Environment steps collected: the replay's collected_total (the count total_steps bounds),
+  // else the actors' summed actor_steps while no replay has reported.
+  uint64_t env_steps = 0;
   std::optional<uint64_t> total_steps;  // the run's budget, when the config is known
   std::optional<double> fraction;       // of the budget (or of the learner's updates)
-  std::optional<double> steps_per_s;    // recent
-  std::optional<double> eta_s;          // at that rate
-  std::optional<double> running_s;      // since the run started (its run_info.txt)
+  // env_steps per second over the last kProgressRateWindowS of the monitor's readings of one
+  // counter (the replay's, or the actors' sum before any replay stats; never a mix). In a
+  // steady run it equals ActorsView::steps_per_s; after a change of pace it lags by up to the
+  // window, and it falls to 0 while the replay stores nothing.
+  std::optional<double> steps_per_s;
+  std::optional<double> eta_s;      // at that rate
+  std::optional<double> running_s;  // since the run started (its run_info.txt)
 };
 
 struct RunSnapshot {

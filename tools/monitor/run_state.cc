@@ -14,9 +14,9 @@ namespace unthrottle::monitor {
 namespace {
 
 // Rates over this much of the recent past: long enough to smooth a 1 Hz heartbeat, short
-// enough to follow a change of pace.
+// enough to follow a change of pace. The progress rate's window (run_snapshot.h).
 constexpr double kRateWindowS = 5;
-constexpr double kProgressWindowS = 10;
+constexpr double kProgressWindowS = kProgressRateWindowS;
 constexpr size_t kRecentReturns = 60;
 constexpr size_t kRecentEvents = 5;
 
@@ -139,7 +139,8 @@ RunState::RunState(std::string run_id, double lost_after_s, Clock::time_point st
     : run_id_(std::move(run_id)),
       lost_after_s_(lost_after_s),
       started_(started),
-      steps_rate_(kProgressWindowS) {}
+      replay_steps_rate_(kProgressWindowS),
+      actor_steps_rate_(kProgressWindowS) {}
 
 void RunState::SetFolder(const RunFolder& folder) {
   config_ = folder.config;
@@ -200,8 +201,10 @@ void RunState::OnStats(const std::string& name, uint64_t sequence, const msg::St
           .first->second.Add(SecondsSinceStart(now), value->second);
     }
   }
-  if (IsKind(name, RoleKind::kReplay) || IsActorName(name))
-    steps_rate_.Add(SecondsSinceStart(now), static_cast<double>(EnvSteps()));
+  if (IsKind(name, RoleKind::kReplay))
+    replay_steps_rate_.Add(SecondsSinceStart(now), static_cast<double>(EnvSteps()));
+  if (IsActorName(name))
+    actor_steps_rate_.Add(SecondsSinceStart(now), static_cast<double>(ActorSteps()));
 }
 
 void RunState::OnEpisode(const msg::EpisodeSummary& episode, Clock::time_point now) {
@@ -260,10 +263,16 @@ std::vector<LivenessEvent> RunState::TakeEvents() {
 }
 
 uint64_t RunState::EnvSteps() const {
-  if (const auto replay = senders_.find("replay"); replay != senders_.end()) {
-    const auto inserted = replay->second.values.find(stats::kInsertedTotal);
-    if (inserted != replay->second.values.end()) return static_cast<uint64_t>(inserted->second);
+  if (const auto replay = senders_.find(RoleName::Replay().str()); replay != senders_.end()) {
+    for (const char* counter : {stats::kCollectedTotal, stats::kInsertedTotal}) {
+      const auto found = replay->second.values.find(counter);
+      if (found != replay->second.values.end()) return static_cast<uint64_t>(found->second);
+    }
   }
+  return ActorSteps();
+}
+
+uint64_t RunState::ActorSteps() const {
   uint64_t steps = 0;
   for (const auto& [name, sender] : senders_) {
     if (!IsActorName(name)) continue;
@@ -392,7 +401,8 @@ RunSnapshot RunState::Snapshot(Clock::time_point now) const {
     progress.fraction = std::min(1.0, *snapshot.learner.updates / *snapshot.learner.total_updates);
   }
   if (!finished_) {
-    progress.steps_per_s = steps_rate_.PerSecond();
+    progress.steps_per_s = replay_steps_rate_.PerSecond();
+    if (!progress.steps_per_s) progress.steps_per_s = actor_steps_rate_.PerSecond();
     if (progress.steps_per_s && *progress.steps_per_s > 0 && progress.total_steps &&
         *progress.total_steps >= progress.env_steps)
       progress.eta_s = (*progress.total_steps - progress.env_steps) / *progress.steps_per_s;

@@ -83,7 +83,10 @@ class RunState {
   double SecondsSinceStart(Clock::time_point time) const;
   void MarkLost(const std::string& name, Sender& sender, std::string reason, Clock::time_point now);
   void Record(LivenessEvent event, Clock::time_point now);
+  // The steps collected: the replay's collected_total (inserted_total from a replay that does
+  // not report it), else the actors' summed actor_steps.
   uint64_t EnvSteps() const;
+  uint64_t ActorSteps() const;
   std::vector<std::string> ExpectedRoles() const;
   std::optional<double> RateOf(const std::string& sender, const std::string& value) const;
 
@@ -100,7 +103,11 @@ class RunState {
   uint64_t episodes_seen_ = 0;
   std::deque<double> recent_returns_;
   std::map<uint64_t, msg::EvalResult> results_;  // by env_step
-  CounterRate steps_rate_;
+  // The progress rate's two sources, each fed only with its own counter (a window that mixed
+  // them would see the difference between them as steps): the replay's collected steps, and
+  // the actors' summed steps for a run whose replay has not reported yet.
+  CounterRate replay_steps_rate_;
+  CounterRate actor_steps_rate_;
   uint64_t monitor_dropped_ = 0;
   int matched_stats_writers_ = 0;
   std::vector<LivenessEvent> events_;                                // not yet taken
