@@ -19,8 +19,8 @@
       <!-- Every run's processes and every test on the machine take one index each. -->
       <MaxAutoParticipantIndex>119</MaxAutoParticipantIndex>
       <!-- How long a silent participant (killed, cut off) counts as alive; see README.md
-           "Leases and dead readers" for why 3 s. -->
-      <LeaseDuration>3s</LeaseDuration>
+           "Leases and dead readers" for why 5 s. -->
+      <LeaseDuration>5s</LeaseDuration>
       <Peers>
         <Peer address="127.0.0.1"/>
       </Peers>

@@ -17,8 +17,8 @@
            are probed at each index up to this one, on every listed host. -->
       <MaxAutoParticipantIndex>119</MaxAutoParticipantIndex>
       <!-- How long a silent participant (killed, cut off) counts as alive; see README.md
-           "Leases and dead readers" for why 3 s. -->
-      <LeaseDuration>3s</LeaseDuration>
+           "Leases and dead readers" for why 5 s. -->
+      <LeaseDuration>5s</LeaseDuration>
     </Discovery>
     <Internal>
       <SocketReceiveBufferSize min="default" max="4MiB"/>

@@ -16,8 +16,8 @@
       <ParticipantIndex>auto</ParticipantIndex>
       <MaxAutoParticipantIndex>119</MaxAutoParticipantIndex>
       <!-- How long a silent participant (killed, cut off) counts as alive; see README.md
-           "Leases and dead readers" for why 3 s. -->
-      <LeaseDuration>3s</LeaseDuration>
+           "Leases and dead readers" for why 5 s. -->
+      <LeaseDuration>5s</LeaseDuration>
     </Discovery>
     <Internal>
       <SocketReceiveBufferSize min="default" max="4MiB"/>

@@ -6,7 +6,8 @@
 //   multihost_peer stop-after-final CONFIG SECONDS
 //       joins the run of the resolved CONFIG (its profile and peers), waits for the final
 //       EvalResult (at most SECONDS), prints "final STEP", publishes Control STOP and waits
-//       for every role to acknowledge it
+//       for every role to acknowledge it; then prints "stats ROLE NAME=VALUE ..." with the
+//       last stats of the replay and of the learner
 //   multihost_peer send PROFILE RUN MARKER COUNT PEER...
 //       publishes COUNT Control messages with reason MARKER on `marked` once a reader
 //       matched; prints "sent COUNT" once all are acknowledged
@@ -16,7 +17,9 @@
 
 #include <chrono>
 #include <cstdio>
+#include <map>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "common/run_config.h"
@@ -48,10 +51,16 @@ int StopAfterFinal(const std::string& config_path, double wait_s) {
   wire::Participant participant(options);
   wire::Subscriber<msg::EvalResult> results(participant, wire::kEvalResultsTopic);
   wire::Publisher<msg::Control> control(participant, wire::kControlTopic);
+  wire::Subscriber<msg::Stats> stats(participant, wire::kStatsTopic);
+  std::map<std::string, msg::Stats> last_stats;
+  auto take_stats = [&] {
+    while (auto received = stats.Poll()) last_stats[received->message.role()] = received->message;
+  };
   Say("waiting");
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(wait_s);
   for (;;) {
     if (std::chrono::steady_clock::now() >= deadline) return 3;
+    take_stats();
     auto result = results.Take(std::chrono::milliseconds(100));
     if (!result || !result->message.final()) continue;
     Say("final " + std::to_string(result->message.env_step()));
@@ -61,7 +70,20 @@ int StopAfterFinal(const std::string& config_path, double wait_s) {
   stop.set_command(msg::Control::COMMAND_STOP);
   stop.set_reason("run complete");
   control.Publish(stop);
-  return control.WaitForAcknowledgments(seconds(10)) ? 0 : 4;
+  const bool acknowledged = control.WaitForAcknowledgments(seconds(10));
+  // The roles publish their last stats on the way out.
+  const auto stats_deadline = std::chrono::steady_clock::now() + seconds(2);
+  while (std::chrono::steady_clock::now() < stats_deadline) {
+    take_stats();
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  for (const char* role : {"replay", "learner"}) {
+    std::string line = std::string("stats ") + role;
+    for (const auto& [name, value] : last_stats[role].values())
+      line += " " + name + "=" + std::to_string(static_cast<int64_t>(value));
+    Say(line);
+  }
+  return acknowledged ? 0 : 4;
 }
 
 wire::ParticipantOptions MarkedOptions(const std::string& profile, const std::string& run,

@@ -4,16 +4,21 @@
 // launcher (multihost_peer stop-after-final) that stops the run after the final evaluation.
 // Lockstep computes what a single loop computes, so the curve is byte for byte the one of the
 // same seed run embedded on one host; over the plain multi-host profile and over the secure
-// one (authenticated, encrypted).
+// one (authenticated, encrypted). And a network fault: a free-running run with one actor on
+// each host, host b's link down for 5 s: the run completes, every step stored once.
 
 #include <gtest/gtest.h>
 
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
+#include <functional>
+#include <map>
 #include <memory>
 #include <optional>
+#include <sstream>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "deploy/launcher.h"
@@ -52,11 +57,21 @@ const std::string& SingleHostCurve() {
   return *curve;
 }
 
-// Runs the same config across the two hosts with `profile`; the curve, or a failure.
-std::optional<std::string> CurveAcrossHosts(const std::string& profile, const fs::path& run_dir) {
-  const TestNetwork network;
-  config::RunConfig config = SmallToyRun(kSeed, kSteps, "process");
-  config.mutable_dds()->set_profile(profile);
+// What a run across the two hosts left behind.
+struct AcrossHosts {
+  bool completed = false;  // the final evaluation came and every role on host a ended cleanly
+  std::string curve;       // curve.csv
+  // The last stats of the replay and of the learner, as the stand-in launcher printed them.
+  std::map<std::string, std::map<std::string, double>> stats;
+};
+
+// Runs `config` (its profile, process mode) across the two hosts: replay, learner, evaluator
+// and the actors below `actors_on_a` on host a, the other actors on host b; `during` runs once
+// the roles are started (a fault to inject), then the run goes to its end. With `b_cut_off`
+// the roles on host b may never hear the STOP: they are stopped instead of awaited.
+AcrossHosts RunAcrossHosts(const TestNetwork& network, config::RunConfig config,
+                           const fs::path& run_dir, int actors_on_a,
+                           const std::function<void()>& during = {}, bool b_cut_off = false) {
   config.mutable_dds()->add_peers(network.a().address);
   config.mutable_dds()->add_peers(network.b().address);
   const config::RunConfig resolved = deploy::ResolveRunConfig(config);
@@ -64,43 +79,90 @@ std::optional<std::string> CurveAcrossHosts(const std::string& profile, const fs
   const std::string config_file = (run_dir / "config.txtpb").string();
   fs::create_directories(run_dir / "logs");
 
-  auto role = [&](const Host& host, const std::string& name, std::vector<std::string> extra) {
-    std::vector<std::string> argv{std::string(ROLE_BIN_DIR) + "/unthrottle-" + name, "--config",
-                                  config_file, "--run-dir", run_dir.string()};
+  auto role = [&](const Host& host, const std::string& name, const std::string& log,
+                  std::vector<std::string> extra) {
+    // The role logs to stdout, which nobody reads here: into its log with its stderr.
+    std::vector<std::string> argv{"sh",
+                                  "-c",
+                                  "exec \"$0\" \"$@\" >&2",
+                                  std::string(ROLE_BIN_DIR) + "/unthrottle-" + name,
+                                  "--config",
+                                  config_file,
+                                  "--run-dir",
+                                  run_dir.string()};
     argv.insert(argv.end(), extra.begin(), extra.end());
-    return std::make_unique<NamespaceProcess>(host.netns, argv, run_dir / "logs" / (name + ".log"));
+    return std::make_unique<NamespaceProcess>(host.netns, argv, run_dir / "logs" / (log + ".log"));
   };
   const auto started = std::chrono::steady_clock::now();
-  std::vector<std::unique_ptr<NamespaceProcess>> roles;
-  roles.push_back(role(network.a(), "replay", {}));
-  roles.push_back(role(network.a(), "learner", {}));
-  roles.push_back(role(network.a(), "evaluator", {}));
-  roles.push_back(role(network.b(), "actor", {"--actor-id", "0"}));
+  std::vector<std::unique_ptr<NamespaceProcess>> on_a, on_b;
+  on_a.push_back(role(network.a(), "replay", "replay", {}));
+  on_a.push_back(role(network.a(), "learner", "learner", {}));
+  on_a.push_back(role(network.a(), "evaluator", "evaluator", {}));
+  for (int actor = 0; actor < resolved.actor().num_actors(); ++actor) {
+    (actor < actors_on_a ? on_a : on_b)
+        .push_back(role(actor < actors_on_a ? network.a() : network.b(), "actor",
+                        "actor-" + std::to_string(actor), {"--actor-id", std::to_string(actor)}));
+  }
   NamespaceProcess launcher(network.a().netns,
-                            {MULTIHOST_PEER, "stop-after-final", config_file, "90"},
+                            {MULTIHOST_PEER, "stop-after-final", config_file, "150"},
                             run_dir / "logs" / "launcher.log");
+  if (during) during();
 
+  AcrossHosts outcome;
   const std::optional<std::string> final_line = [&]() -> std::optional<std::string> {
     for (;;) {
-      std::optional<std::string> line = launcher.ReadLine(std::chrono::seconds(100));
+      std::optional<std::string> line = launcher.ReadLine(std::chrono::seconds(160));
       if (!line || line->rfind("final ", 0) == 0) return line;
     }
   }();
-  std::printf("%s: final evaluation %.1f s after the roles were started\n", profile.c_str(),
+  std::printf("%s: final evaluation %.1f s after the roles were started\n",
+              config.dds().profile().c_str(),
               std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count());
-  bool clean = final_line == "final " + std::to_string(kSteps);
+  bool clean = final_line == "final " + std::to_string(resolved.total_steps());
   EXPECT_TRUE(clean) << "no final evaluation; launcher log:\n" << Tail(launcher.log());
+  while (std::optional<std::string> line = launcher.ReadLine(std::chrono::seconds(20))) {
+    std::istringstream words(*line);
+    std::string word, sender;
+    if (!(words >> word >> sender) || word != "stats") continue;
+    while (words >> word) {
+      const size_t equals = word.find('=');
+      if (equals != std::string::npos)
+        outcome.stats[sender][word.substr(0, equals)] = std::stod(word.substr(equals + 1));
+    }
+  }
   EXPECT_EQ(launcher.Wait(std::chrono::seconds(15)), 0) << Tail(launcher.log());
-  // After the STOP every role ends by itself.
-  for (const auto& process : roles) {
+  // After the STOP every role ends by itself (on host b, only if it can hear it).
+  for (const auto& process : on_a) {
     std::optional<int> status = process->Wait(std::chrono::seconds(20));
     EXPECT_TRUE(status) << process->log() << " did not end:\n" << Tail(process->log());
     if (!status) status = process->Stop(std::chrono::seconds(5));
     EXPECT_EQ(status, 0) << process->log() << ":\n" << Tail(process->log());
     clean = clean && status == 0;
   }
-  if (!clean) return std::nullopt;
-  return ReadFile(run_dir / "curve.csv");
+  for (const auto& process : on_b) {
+    std::optional<int> status = process->Wait(std::chrono::seconds(b_cut_off ? 0 : 20));
+    if (b_cut_off) {
+      process->Stop(std::chrono::seconds(2));
+      continue;
+    }
+    EXPECT_EQ(status, 0) << process->log() << ":\n" << Tail(process->log());
+    if (!status) process->Stop(std::chrono::seconds(5));
+    clean = clean && status == 0;
+  }
+  outcome.completed = clean;
+  if (clean) outcome.curve = ReadFile(run_dir / "curve.csv");
+  return outcome;
+}
+
+// Runs the same config across the two hosts with `profile`, the actor on host b; the curve, or
+// a failure.
+std::optional<std::string> CurveAcrossHosts(const std::string& profile, const fs::path& run_dir) {
+  const TestNetwork network;
+  config::RunConfig config = SmallToyRun(kSeed, kSteps, "process");
+  config.mutable_dds()->set_profile(profile);
+  const AcrossHosts outcome = RunAcrossHosts(network, config, run_dir, /*actors_on_a=*/0);
+  if (!outcome.completed) return std::nullopt;
+  return outcome.curve;
 }
 
 class MultiHost : public ::testing::Test {
@@ -126,6 +188,58 @@ TEST_F(MultiHost, SecureLockstepRunAcrossTwoHostsGivesTheSingleHostCurve) {
   const std::optional<std::string> curve = CurveAcrossHosts("secure", dir.path() / "run");
   ASSERT_TRUE(curve);
   EXPECT_EQ(*curve, SingleHostCurve());
+}
+
+// A free-running run of two actors, actor 0 beside the replay on host a, actor 1 on host b,
+// whose link goes down `down_for` after `down_after` (for good when nullopt). Expects the run
+// to complete with every step the replay counts stored exactly once; returns the outcome.
+// (Down for good does not complete yet: the lost actor's unused credit is never used.)
+AcrossHosts RunWithHostBCutOff(const fs::path& run_dir, std::chrono::seconds down_after,
+                               std::optional<std::chrono::seconds> down_for) {
+  constexpr int64_t kFaultSteps = 40000;
+  const TestNetwork network;
+  config::RunConfig config = SmallToyRun(kSeed, kFaultSteps, "process");
+  config.mutable_dds()->set_profile("multihost");
+  config.mutable_actor()->set_num_actors(2);
+  config.mutable_actor()->set_max_weight_lag(32);
+  config.mutable_replay()->set_max_step_lead(256);
+  const std::string link = "ip -n " + network.b().netns + " link set " + network.b().interface;
+  const auto fault = [&] {
+    std::this_thread::sleep_for(down_after);
+    EXPECT_EQ(Shell(link + " down"), 0);
+    std::printf("host b's link down\n");
+    if (!down_for) return;
+    std::this_thread::sleep_for(*down_for);
+    EXPECT_EQ(Shell(link + " up"), 0);
+    std::printf("host b's link up again after %lld s\n", static_cast<long long>(down_for->count()));
+  };
+  AcrossHosts outcome =
+      RunAcrossHosts(network, config, run_dir, /*actors_on_a=*/1, fault, !down_for.has_value());
+  EXPECT_TRUE(outcome.completed);
+  const std::map<std::string, double>& replay = outcome.stats["replay"];
+  const std::map<std::string, double>& learner = outcome.stats["learner"];
+  auto value = [](const std::map<std::string, double>& values, const char* name) {
+    const auto found = values.find(name);
+    return found == values.end() ? -1.0 : found->second;
+  };
+  // Every step collected stored once: the table's rows are the transitions counted, all of
+  // the budget, and the learner did every update.
+  EXPECT_EQ(value(replay, "inserted_total"), kFaultSteps);
+  EXPECT_EQ(value(replay, "rows_inserted"), kFaultSteps);
+  EXPECT_EQ(value(replay, "rejected_batches"), 0);
+  EXPECT_EQ(value(learner, "updates"), kFaultSteps - 300);
+  EXPECT_EQ(value(learner, "rejected_batches"), 0);
+  std::printf("replay: %.0f duplicate batches and %.0f after a hole refused\n",
+              value(replay, "duplicate_batches"), value(replay, "gap_batches"));
+  return outcome;
+}
+
+TEST_F(MultiHost, ActorHostCutOffForFiveSecondsLosesNothingAndStoresNothingTwice) {
+  TempDir dir("multihost-link-flap");
+  const AcrossHosts outcome =
+      RunWithHostBCutOff(dir.path() / "run", seconds(4), std::optional<seconds>(seconds(5)));
+  // Host b's actor heard the STOP: it was back in the run.
+  EXPECT_TRUE(outcome.completed);
 }
 
 }  // namespace
