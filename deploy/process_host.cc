@@ -19,6 +19,7 @@
 #include <thread>
 
 #include "common/role_name.h"
+#include "common/run_config.h"
 #include "deploy/role_host.h"
 
 namespace unthrottle::deploy {
@@ -50,7 +51,7 @@ class ProcessHost : public RoleHost {
   ~ProcessHost() override { Stop(/*grace_s=*/0); }
 
   void Start() override {
-    const int cores = static_cast<int>(std::max(1L, sysconf(_SC_NPROCESSORS_ONLN)));
+    const int cores = MachineCores();
     int next_core = 0;
     auto add = [&](std::string name, std::string executable, std::vector<std::string> args) {
       children_.push_back(Child{std::move(name), std::move(executable), std::move(args),
