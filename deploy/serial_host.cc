@@ -40,6 +40,7 @@ SerialRun::SerialRun(const config::RunConfig& config, std::filesystem::path run_
       replay_(config),
       learner_(config, /*repeat_requests=*/false),
       backend_(learner::MakeRunBackend(config)),
+      checkpoints_(run_dir_),
       curve_(run_dir_ / "curve.csv"),
       stats_log_(run_dir_ / "stats.jsonl", std::ios::app),
       tensorboard_(config, run_dir_),
@@ -103,7 +104,7 @@ RunOutcome SerialRun::Run(const std::function<void(const RunProgress&)>& on_prog
     spdlog::info("serial: interrupted after {} steps and {} updates", collector_.steps(),
                  learner_.done());
   }
-  WriteCheckpoint(/*force=*/false);
+  checkpoints_.Write(*backend_, learner_, config_);
   RecordStats(/*force=*/true);
   Report(/*force=*/true);
   outcome_.wall_s = Seconds(Clock::now() - started_);
@@ -168,7 +169,7 @@ void SerialRun::Apply(const msg::SampleBatch& batch) {
       learner_.FinishIndex(batch.env_steps(), Clock::now());
   if (after.request) Request(*after.request);
   for (uint64_t step : after.evaluations) Evaluate(step, /*final=*/false);
-  if (after.checkpoint) WriteCheckpoint(/*force=*/false);
+  if (after.checkpoint) checkpoints_.Write(*backend_, learner_, config_);
   if (after.weights) policy_->Load(CurrentWeights());
 }
 
@@ -195,24 +196,6 @@ void SerialRun::Evaluate(uint64_t env_step, bool final) {
   tensorboard_.Flush();
   outcome_.curve.push_back(std::move(result));
   Report(/*force=*/true);
-}
-
-void SerialRun::WriteCheckpoint(bool force) {
-  const uint64_t done = learner_.done();
-  if (!force && last_checkpoint_ == done) return;
-  ckpt::Checkpoint checkpoint = backend_->SaveCheckpoint();
-  checkpoint.set_env_steps(learner_.env_steps());
-  checkpoint.set_request_index(done);
-  *checkpoint.mutable_config() = config_;
-  try {
-    learner::WriteCheckpointFile(checkpoint, learner::CheckpointPath(run_dir_, done));
-  } catch (const learner::CheckpointError& error) {
-    ++checkpoint_failures_;
-    spdlog::error("serial: {}", error.what());
-    return;
-  }
-  last_checkpoint_ = done;
-  ++checkpoints_;
 }
 
 void SerialRun::RecordStats(bool force) {
@@ -250,8 +233,8 @@ void SerialRun::RecordStats(bool force) {
   l[stats::kEnvSteps] = static_cast<double>(learner_.env_steps());
   l[stats::kWeightsVersion] = static_cast<double>(policy_ ? policy_->version() : 0);
   l[stats::kRejectedBatches] = static_cast<double>(rejected_);
-  l["checkpoints"] = static_cast<double>(checkpoints_);
-  l["checkpoint_failures"] = static_cast<double>(checkpoint_failures_);
+  l["checkpoints"] = static_cast<double>(checkpoints_.written());
+  l["checkpoint_failures"] = static_cast<double>(checkpoints_.failures());
   l["log_alpha"] = backend_->log_alpha();
   diagnostics_.Flush(l);
 

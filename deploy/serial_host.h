@@ -52,6 +52,7 @@
 #include "deploy/snapshot_evaluation.h"
 #include "deploy/tensorboard/run_recorder.h"
 #include "learner/backend.h"
+#include "learner/checkpoint_file.h"
 #include "learner/diagnostics.h"
 #include "learner/learner_core.h"
 #include "replay/replay_core.h"
@@ -96,7 +97,6 @@ class SerialRun {
   void Evaluate(uint64_t env_step, bool final);
   // The policy as version k = learner_.done(), exported once per version.
   const msg::PolicyWeights& CurrentWeights();
-  void WriteCheckpoint(bool force);
   void RecordStats(bool force);
   void Report(bool force);
   std::string Stalled() const;
@@ -111,6 +111,7 @@ class SerialRun {
   replay::ReplayCore replay_;
   learner::LearnerCore learner_;
   std::unique_ptr<learner::LearnerBackend> backend_;
+  learner::CheckpointWriter checkpoints_;
   std::optional<actors::EigenPolicy> policy_;
   std::optional<msg::PolicyWeights> exported_;
 
@@ -128,9 +129,6 @@ class SerialRun {
   uint64_t episodes_ = 0;
   uint64_t applied_ = 0;
   uint64_t rejected_ = 0;
-  uint64_t checkpoints_ = 0;
-  uint64_t checkpoint_failures_ = 0;
-  std::optional<uint64_t> last_checkpoint_;
   learner::DiagnosticsAggregator diagnostics_;
   Clock::time_point last_stats_;
   Clock::time_point last_report_;

@@ -124,4 +124,33 @@ std::optional<std::filesystem::path> NewestCheckpoint(const std::filesystem::pat
   return std::nullopt;
 }
 
+ckpt::Checkpoint AssembleCheckpoint(const LearnerBackend& backend, const LearnerCore& core,
+                                    const config::RunConfig& config) {
+  ckpt::Checkpoint checkpoint = backend.SaveCheckpoint();
+  checkpoint.set_env_steps(core.env_steps());
+  checkpoint.set_request_index(core.done());
+  for (const msg::EvalSnapshot* snapshot : core.UnacknowledgedSnapshots())
+    *checkpoint.add_unacknowledged_snapshots() = *snapshot;
+  *checkpoint.mutable_config() = config;
+  return checkpoint;
+}
+
+bool CheckpointWriter::Write(const LearnerBackend& backend, const LearnerCore& core,
+                             const config::RunConfig& config, bool force) {
+  const uint64_t done = core.done();
+  if (!force && written_at_ == done) return false;
+  const std::filesystem::path path = CheckpointPath(run_dir_, done);
+  try {
+    WriteCheckpointFile(AssembleCheckpoint(backend, core, config), path);
+  } catch (const CheckpointError& error) {
+    ++failures_;
+    spdlog::error("learner: {}", error.what());
+    return false;
+  }
+  written_at_ = done;
+  ++written_;
+  spdlog::info("learner: checkpoint {}", path.string());
+  return true;
+}
+
 }  // namespace unthrottle::learner

@@ -7,8 +7,12 @@
 #include <filesystem>
 #include <optional>
 #include <stdexcept>
+#include <utility>
 
+#include "learner/backend.h"
+#include "learner/learner_core.h"
 #include "unthrottle/checkpoint.pb.h"
+#include "unthrottle/config.pb.h"
 
 namespace unthrottle::learner {
 
@@ -34,5 +38,37 @@ std::optional<uint64_t> CheckpointIndex(const std::filesystem::path& path);
 // The run's newest checkpoint that reads: the one with the largest k (unreadable ones are
 // logged and skipped); nullopt when there is none. Cost: reads files until one parses.
 std::optional<std::filesystem::path> NewestCheckpoint(const std::filesystem::path& run_dir);
+
+// The learner's checkpoint after core.done() indices: the backend's networks and optimisers,
+// the core's position (request_index, env_steps) and the snapshots it still holds for the
+// evaluator, and the run's `config` (a resumed run checks whose checkpoint it is).
+ckpt::Checkpoint AssembleCheckpoint(const LearnerBackend& backend, const LearnerCore& core,
+                                    const config::RunConfig& config);
+
+// Writes a run's learner checkpoints, as the learner role and serial mode both do: one per
+// index (CheckpointPath(run_dir, core.done())). A failed write is logged and counted, and
+// the run goes on: its results matter more than one checkpoint. Cost: one AssembleCheckpoint
+// and one durable file write per checkpoint.
+class CheckpointWriter {
+ public:
+  // `written_at`: the index of a checkpoint the run already holds (a restored learner's).
+  explicit CheckpointWriter(std::filesystem::path run_dir,
+                            std::optional<uint64_t> written_at = std::nullopt)
+      : run_dir_(std::move(run_dir)), written_at_(written_at) {}
+
+  // Checkpoint core.done(), unless that one was written already and not `force`. True when
+  // it wrote one.
+  bool Write(const LearnerBackend& backend, const LearnerCore& core,
+             const config::RunConfig& config, bool force = false);
+
+  uint64_t written() const { return written_; }
+  uint64_t failures() const { return failures_; }
+
+ private:
+  const std::filesystem::path run_dir_;
+  std::optional<uint64_t> written_at_;
+  uint64_t written_ = 0;
+  uint64_t failures_ = 0;
+};
 
 }  // namespace unthrottle::learner

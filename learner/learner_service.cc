@@ -58,7 +58,9 @@ LearnerService::LearnerService(const RoleContext& context, LearnerServiceOptions
       control_out_(context.participant, wire::kControlTopic),
       batches_(context.participant, wire::kSampleBatchesTopic),
       control_(context.participant, wire::kControlTopic),
-      results_(context.participant, wire::kEvalResultsTopic) {
+      results_(context.participant, wire::kEvalResultsTopic),
+      checkpoints_(context.run_dir,
+                   restored_ ? std::optional<uint64_t>(restored_->request_index()) : std::nullopt) {
   if (!restored_) return;
   const uint64_t done = restored_->request_index();
   if (done > core_.total_updates())
@@ -69,7 +71,6 @@ LearnerService::LearnerService(const RoleContext& context, LearnerServiceOptions
   core_.Restore(done, restored_->env_steps(),
                 std::vector<msg::EvalSnapshot>(snapshots.begin(), snapshots.end()));
   applied_ = done;
-  last_checkpoint_ = done;
 }
 
 void LearnerService::Run() {
@@ -307,26 +308,7 @@ void LearnerService::Cut() {
 }
 
 void LearnerService::WriteCheckpoint(bool force) {
-  const uint64_t done = core_.done();
-  if (!force && last_checkpoint_ == done) return;
-  ckpt::Checkpoint checkpoint = backend_->SaveCheckpoint();
-  checkpoint.set_env_steps(core_.env_steps());
-  checkpoint.set_request_index(done);
-  for (const msg::EvalSnapshot* snapshot : core_.UnacknowledgedSnapshots())
-    *checkpoint.add_unacknowledged_snapshots() = *snapshot;
-  *checkpoint.mutable_config() = context_.config;
-  const std::filesystem::path path = CheckpointPath(context_.run_dir, done);
-  try {
-    WriteCheckpointFile(checkpoint, path);
-  } catch (const CheckpointError& error) {
-    // Training and its results go on; the failure shows in the log and in stats.
-    ++checkpoint_failures_;
-    spdlog::error("learner: {}", error.what());
-    return;
-  }
-  last_checkpoint_ = done;
-  ++checkpoints_written_;
-  spdlog::info("learner: checkpoint {}", path.string());
+  checkpoints_.Write(*backend_, core_, context_.config, force);
 }
 
 void LearnerService::MaybePublishStats(bool force) {
@@ -348,8 +330,8 @@ void LearnerService::MaybePublishStats(bool force) {
   values["pending_batches"] = static_cast<double>(core_.pending_batches());
   values[stats::kRejectedBatches] = static_cast<double>(rejected_);
   values[stats::kUnexpectedBatches] = static_cast<double>(core_.unexpected_batches());
-  values["checkpoints"] = static_cast<double>(checkpoints_written_);
-  values["checkpoint_failures"] = static_cast<double>(checkpoint_failures_);
+  values["checkpoints"] = static_cast<double>(checkpoints_.written());
+  values["checkpoint_failures"] = static_cast<double>(checkpoints_.failures());
   values["unacknowledged_snapshots"] = static_cast<double>(core_.unacknowledged_snapshots());
   values["snapshots_republished"] = static_cast<double>(snapshots_republished_);
   values["requests_resent"] = static_cast<double>(requests_resent_);

@@ -71,6 +71,7 @@
 
 #include "common/role_context.h"
 #include "learner/backend.h"
+#include "learner/checkpoint_file.h"
 #include "learner/diagnostics.h"
 #include "learner/learner_core.h"
 #include "proto/wire/pubsub.h"
@@ -151,6 +152,7 @@ class LearnerService {
   wire::Subscriber<msg::SampleBatch> batches_;
   wire::Subscriber<msg::Control> control_;
   wire::Subscriber<msg::EvalResult> results_;
+  CheckpointWriter checkpoints_;
 
   bool evaluator_seen_ = false;
   bool suspend_requested_ = false;
@@ -160,7 +162,6 @@ class LearnerService {
   bool snapshots_matched_ = false;
   uint64_t applied_ = 0;  // indices done with a gradient step (not rejected)
   int consecutive_rejections_ = 0;
-  std::optional<uint64_t> last_checkpoint_;
   std::optional<msg::PolicyWeights> exported_;
 
   // Stats.
@@ -171,8 +172,6 @@ class LearnerService {
   uint64_t requests_sent_ = 0;
   uint64_t rejected_ = 0;
   uint64_t weights_version_ = 0;
-  uint64_t checkpoints_written_ = 0;
-  uint64_t checkpoint_failures_ = 0;
   uint64_t snapshots_republished_ = 0;
   uint64_t requests_resent_ = 0;
   DiagnosticsAggregator diagnostics_;

@@ -197,5 +197,65 @@ TEST(CheckpointFile, FailsToWriteIntoAFileAsFolderAndKeepsNothingHalfWritten) {
   std::filesystem::remove_all(dir);
 }
 
+// What a learner checkpoints: a run (T = 40, ls = 10, ups = 1: U = 30), its backend, its core.
+class CheckpointWriterTest : public ::testing::Test {
+ protected:
+  static config::RunConfig Config() {
+    config::RunConfig config;
+    config.set_run_id("writer-run");
+    config.set_total_steps(40);
+    config.mutable_replay()->set_learning_starts(10);
+    config.mutable_eval()->set_eval_every(10);
+    config.mutable_sac()->set_batch_size(kBatch);
+    config.mutable_sac()->set_prefetch(2);
+    config.mutable_sac()->set_backend("eigen");
+    config.mutable_sac()->add_hidden(8);
+    return config;
+  }
+
+  const config::RunConfig config = Config();
+  const std::unique_ptr<LearnerBackend> backend =
+      MakeLearnerBackend(kObs, kAct, config.sac(), /*seed=*/5);
+  LearnerCore core{config, /*repeat_requests=*/false};
+};
+
+TEST_F(CheckpointWriterTest, WritesTheBackendTheCoresPositionSnapshotsAndConfigOncePerIndex) {
+  const std::filesystem::path dir = TempDir("writer");
+  msg::EvalSnapshot owed;
+  owed.set_env_step(20);
+  core.Restore(/*done=*/12, /*env_steps=*/22, {owed});
+
+  CheckpointWriter writer(dir);
+  EXPECT_TRUE(writer.Write(*backend, core, config));
+  EXPECT_FALSE(writer.Write(*backend, core, config)) << "index 12 is written already";
+  EXPECT_TRUE(writer.Write(*backend, core, config, /*force=*/true));
+  EXPECT_EQ(writer.written(), 2u);
+  const ckpt::Checkpoint read = ReadCheckpointFile(CheckpointPath(dir, 12));
+  EXPECT_EQ(read.request_index(), 12u);
+  EXPECT_EQ(read.env_steps(), 22u);
+  ASSERT_EQ(read.unacknowledged_snapshots_size(), 1);
+  EXPECT_EQ(read.unacknowledged_snapshots(0).env_step(), 20u);
+  EXPECT_EQ(read.config().run_id(), "writer-run");
+  std::string difference;
+  EXPECT_TRUE(SameCheckpoint(read, AssembleCheckpoint(*backend, core, config), &difference))
+      << difference;
+
+  // A restored learner's own checkpoint is not written again.
+  EXPECT_FALSE(CheckpointWriter(dir, /*written_at=*/12).Write(*backend, core, config));
+  std::filesystem::remove_all(dir);
+}
+
+TEST_F(CheckpointWriterTest, CountsAFailedWriteAndWritesTheIndexOnTheNextTry) {
+  const std::filesystem::path dir = TempDir("writer-fails");
+  std::ofstream(dir / "checkpoints") << "a file where the folder goes";
+  CheckpointWriter writer(dir);
+  EXPECT_FALSE(writer.Write(*backend, core, config));
+  EXPECT_EQ(writer.failures(), 1u);
+  std::filesystem::remove(dir / "checkpoints");
+  EXPECT_TRUE(writer.Write(*backend, core, config)) << "the failed index is still to write";
+  EXPECT_EQ(writer.written(), 1u);
+  std::filesystem::remove_all(dir);
+}
+
 }  // namespace
 }  // namespace unthrottle::learner
