@@ -1,5 +1,7 @@
 #include "deploy/sweep.h"
 
+#include <google/protobuf/util/message_differencer.h>
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -7,8 +9,6 @@
 #include <iomanip>
 #include <optional>
 #include <thread>
-
-#include <google/protobuf/util/message_differencer.h>
 
 #include "common/mutex.h"
 #include "common/run_config.h"
@@ -25,7 +25,8 @@ std::string FormatDuration(double seconds) {
   const long total = std::lround(std::max(0.0, seconds));
   std::ostringstream out;
   if (total >= 3600) out << total / 3600 << "h";
-  if (total >= 60) out << std::setw(total >= 3600 ? 2 : 1) << std::setfill('0') << (total / 60) % 60 << "m";
+  if (total >= 60)
+    out << std::setw(total >= 3600 ? 2 : 1) << std::setfill('0') << (total / 60) % 60 << "m";
   out << std::setw(total >= 60 ? 2 : 1) << std::setfill('0') << total % 60 << "s";
   return out.str();
 }
@@ -44,12 +45,19 @@ struct Shared {
   std::string failed_label UNTHROTTLE_GUARDED_BY(mutex);
 };
 
-// What the run's folder holds of it: nothing yet, a run to continue, or the finished run.
-// Throws ConfigError when it holds a run of another configuration.
-SweepStart FindEarlierRun(const SweepRun& run, int jobs) {
+// What the run's folder holds of it: nothing yet, a run to continue, or the finished run;
+// with its config.txtpb, read once, when there is one.
+struct EarlierRun {
+  SweepStart start = SweepStart::kFresh;
+  std::optional<config::RunConfig> stored;
+};
+
+// Throws ConfigError when the folder holds a run of another configuration.
+EarlierRun FindEarlierRun(const SweepRun& run, int jobs) {
   const std::filesystem::path stored_path = run.run_dir / "config.txtpb";
-  if (!std::filesystem::exists(stored_path)) return SweepStart::kFresh;
-  config::RunConfig stored = LoadRunConfig(stored_path.string());
+  if (!std::filesystem::exists(stored_path)) return {};
+  EarlierRun earlier{SweepStart::kFresh, LoadRunConfig(stored_path.string())};
+  config::RunConfig stored = *earlier.stored;
   config::RunConfig wanted = ResolveRunConfig(run.config);
   ResolveLearnerThreads(wanted, jobs);
   // As PrepareRunFolder wrote it, every default set, so that a field left at its default
@@ -69,18 +77,20 @@ SweepStart FindEarlierRun(const SweepRun& run, int jobs) {
                       run.label + "\" (its config.txtpb differs: " + difference +
                       "); remove the folder or choose another study folder");
   }
-  if (FinalEvaluation(run.run_dir)) return SweepStart::kCompleted;
-  // Started but nothing saved yet: PrepareRunFolder clears it. Saved state that cannot be
-  // resumed is an error (LoadRunForResume says why), not a reason to remove it.
-  if (!HoldsSavedState(run.run_dir)) return SweepStart::kFresh;
-  LoadRunForResume(run.run_dir);
-  return SweepStart::kResumed;
+  if (FinalEvaluation(run.run_dir)) {
+    earlier.start = SweepStart::kCompleted;
+  } else if (HoldsSavedState(run.run_dir)) {
+    // Saved state that cannot be resumed is an error (LaunchRun's LoadRunForResume says
+    // why), not a reason to remove it. Started but nothing saved: PrepareRunFolder clears it.
+    earlier.start = SweepStart::kResumed;
+  }
+  return earlier;
 }
 
-RunOutcome ReadCompletedRun(const SweepRun& run) {
+RunOutcome ReadCompletedRun(const SweepRun& run, const config::RunConfig& stored) {
   RunOutcome outcome;
   outcome.run_dir = run.run_dir;
-  outcome.run_id = LoadRunConfig((run.run_dir / "config.txtpb").string()).run_id();
+  outcome.run_id = stored.run_id();
   outcome.curve = ReadCurve(run.run_dir / "curve.csv").rows;
   outcome.completed = true;
   return outcome;
@@ -121,7 +131,8 @@ std::vector<SweepResult> RunSweep(const std::vector<SweepRun>& runs, const Sweep
         if (!shared.earlier_steps[index]) shared.earlier_steps[index] = progress.env_steps;
       };
       try {
-        const SweepStart start = FindEarlierRun(runs[index], jobs);
+        const EarlierRun earlier = FindEarlierRun(runs[index], jobs);
+        const SweepStart start = earlier.start;
         launch.resume = start == SweepStart::kResumed;
         {
           MutexLock lock(shared.mutex);
@@ -129,8 +140,9 @@ std::vector<SweepResult> RunSweep(const std::vector<SweepRun>& runs, const Sweep
           if (start == SweepStart::kCompleted)
             shared.earlier_steps[index] = runs[index].config.total_steps();
         }
-        RunOutcome outcome =
-            start == SweepStart::kCompleted ? ReadCompletedRun(runs[index]) : LaunchRun(launch);
+        RunOutcome outcome = start == SweepStart::kCompleted
+                                 ? ReadCompletedRun(runs[index], *earlier.stored)
+                                 : LaunchRun(launch);
         const double total_wall_s = RecordedWallSeconds(runs[index].run_dir);
         MutexLock lock(shared.mutex);
         if (outcome.completed) shared.steps[index] = runs[index].config.total_steps();
@@ -161,7 +173,9 @@ std::vector<SweepResult> RunSweep(const std::vector<SweepRun>& runs, const Sweep
       uint64_t collected = 0, collected_here = 0;
       for (size_t i = 0; i < runs.size(); ++i) {
         collected += shared.steps[i];
-        collected_here += shared.steps[i] - std::min(shared.steps[i], shared.earlier_steps[i].value_or(shared.steps[i]));
+        collected_here +=
+            shared.steps[i] -
+            std::min(shared.steps[i], shared.earlier_steps[i].value_or(shared.steps[i]));
       }
       const double elapsed = Seconds(Clock::now() - started);
       const double rate = elapsed > 0 ? collected_here / elapsed : 0;
