@@ -17,6 +17,7 @@ add_library(unthrottle_learner STATIC
   eigen/critic_pair.cc
   eigen/eigen_backend.cc
   eigen/gemm.cc
+  eigen/gemm64.cc
   eigen/layout.cc
   eigen/sac_step.cc
   eigen/worker_pool.cc

@@ -3,6 +3,7 @@
 #include <Eigen/Dense>
 #include <algorithm>
 
+#include "learner/eigen/gemm64.h"
 #include "learner/eigen/worker_pool.h"
 
 namespace unthrottle::learner::eigen {
@@ -82,10 +83,20 @@ void Gemv(Index m, Index k, GemmOperand a, const float* x, Index x_incr, float* 
 // Columns [first, first + n) of c = a b for a (m x k), where the whole product has `total_n`
 // columns, on pool thread `thread`.
 template <int LhsOrder, int RhsOrder>
-void RunColumns(Index m, Index total_n, Index k, Index first, Index n, GemmOperand a,
-                GemmOperand b, float* c, Index ldc, bool accumulate, GemmWorkspace& workspace,
-                int thread) {
+void RunColumns(Index m, Index total_n, Index k, Index first, Index n, GemmOperand a, GemmOperand b,
+                float* c, Index ldc, bool accumulate, GemmWorkspace& workspace, int thread) {
   if (n == 0) return;
+  if (Gemm64Applies(m, total_n, k)) {
+    // The same bound as Eigen's packed blocks (kc = k, mc <= m, nc <= total_n), so that a
+    // workspace reserved for one path serves the other.
+    if (k * std::max(m, total_n) > workspace.capacity())
+      throw std::logic_error("Gemm: product larger than its workspace was reserved for");
+    const bool b_rows = RhsOrder == Eigen::RowMajor;
+    Gemm64(n, k, a.data, a.stride, LhsOrder == Eigen::RowMajor,
+           b.data + first * (b_rows ? 1 : b.stride), b_rows ? b.stride : 1, b_rows ? 1 : b.stride,
+           c + first * ldc, ldc, accumulate, workspace.packed_lhs(thread));
+    return;
+  }
   // Zeroed here, by the thread that computes these columns, so that they stay in its cache.
   if (!accumulate)
     for (Index j = first; j < first + n; ++j) std::fill_n(c + j * ldc, m, 0.0f);
@@ -96,8 +107,8 @@ void RunColumns(Index m, Index total_n, Index k, Index first, Index n, GemmOpera
                                                                                  a.stride,
                                                                                  b_columns,
                                                                                  b.stride,
-                                                                                 c + first * ldc,
-                                                                                 1, ldc, 1.0f,
+                                                                                 c + first * ldc, 1,
+                                                                                 ldc, 1.0f,
                                                                                  blocking);
 }
 

@@ -5,7 +5,8 @@
 // (e.g. 256 x 256 x 256), which is every layer of the driving network.
 //
 // Products with at most 4 result rows or columns (heads, Q outputs, the action columns) go to
-// Eigen's matrix-vector kernels instead, which suit them better.
+// Eigen's matrix-vector kernels instead, which suit them better; products with 64 result rows
+// (the toy networks) to gemm64.h's kernel, which computes the same bits without packing.
 //
 // Operands are any Eigen objects with direct access and unit inner stride, in either storage
 // order: matrices, maps, blocks of them and their transposes. Uses Eigen 3.4's internal

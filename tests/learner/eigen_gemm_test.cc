@@ -7,6 +7,7 @@
 #include <Eigen/Dense>
 
 #include "learner/eigen/gemm.h"
+#include "learner/eigen/gemm64.h"
 
 namespace unthrottle::learner::eigen {
 namespace {
@@ -64,6 +65,33 @@ TEST_P(GemmTest, AccumulatesIntoBlocksWithOuterStrides) {
   const Eigen::MatrixXf expected = c_big.block(1, 0, m, n) + a * b;
   Gemm(a, b, c_big.block(1, 0, m, n), /*accumulate=*/true, workspace);
   ExpectClose(expected, c_big.block(1, 0, m, n), k + 1);
+}
+
+// Products with 64 result rows take the kernel of gemm64.h where Eigen's blocking allows; the
+// backend's results are bit-identical to Eigen's only if every element is, for each storage
+// order, accumulation, depth (below, at and past the depth loop's peel of 8) and column count
+// (with and without a remainder of 4).
+TEST(Gemm64Test, EqualsEigensProductBitForBit) {
+  GemmWorkspace workspace;
+  workspace.Reserve(300 * 300);
+  for (const Eigen::Index k : {1, 2, 7, 8, 9, 64, 67, 259}) {
+    for (const Eigen::Index n : {5, 8, 64, 101, 256}) {
+#if defined(__AVX512F__)
+      EXPECT_TRUE(Gemm64Applies(64, n, k)) << "64 x " << n << " x " << k;
+#endif
+      const Eigen::MatrixXf a = Eigen::MatrixXf::Random(64, k);
+      const Eigen::MatrixXf b = Eigen::MatrixXf::Random(k, n);
+      const RowMajor a_rows = a, b_rows = b;
+      const Eigen::MatrixXf start = Eigen::MatrixXf::Random(64, n);
+      Eigen::MatrixXf expected = start;
+      expected.noalias() += a * b;
+      Eigen::MatrixXf overwritten(64, n), accumulated = start;
+      Gemm(a_rows, b, overwritten, /*accumulate=*/false, workspace);
+      EXPECT_TRUE(overwritten == (a * b).eval()) << "64 x " << n << " x " << k;
+      Gemm(a, b_rows, accumulated, /*accumulate=*/true, workspace);
+      EXPECT_TRUE(accumulated == expected) << "64 x " << n << " x " << k;
+    }
+  }
 }
 
 TEST(GemmWorkspaceTest, RefusesAProductLargerThanReserved) {

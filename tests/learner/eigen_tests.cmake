@@ -23,6 +23,7 @@ add_executable(unthrottle_learner_eigen_alloc_test
   ${UNTHROTTLE_LEARNER_DIR}/eigen/critic_pair.cc
   ${UNTHROTTLE_LEARNER_DIR}/eigen/eigen_backend.cc
   ${UNTHROTTLE_LEARNER_DIR}/eigen/gemm.cc
+  ${UNTHROTTLE_LEARNER_DIR}/eigen/gemm64.cc
   ${UNTHROTTLE_LEARNER_DIR}/eigen/layout.cc
   ${UNTHROTTLE_LEARNER_DIR}/eigen/sac_step.cc
   ${UNTHROTTLE_LEARNER_DIR}/eigen/worker_pool.cc)

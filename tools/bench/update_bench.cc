@@ -3,6 +3,7 @@
 // updates are timed). Prints the BLAS the process really uses beside the figures.
 //
 //   unthrottle-bench-update [--backend torch|eigen|both] [--seconds 5] [--threads 1,2]
+//                           [--sizes toy,driving] [--arms baseline,gated,ungated]
 //
 // updates/cpu-s divides by the timing thread's CPU time: with one thread it is the figure to
 // compare on a shared machine, where wall-clock rates also measure the neighbours. With
@@ -147,7 +148,7 @@ double GemmMacsPerSecond(const Size& size, double seconds) {
 }
 
 struct Result {
-  double updates_per_s;      // wall clock
+  double updates_per_s;  // wall clock
   // CPU time: this thread's on one thread (robust to a shared, busy machine), the process's
   // on more.
   double updates_per_cpu_s;
@@ -189,6 +190,16 @@ Result Measure(const std::string& backend, int threads, const Size& size, const 
   return {updates / elapsed, updates / cpu, 1e3 * elapsed / updates, mask_frac / updates};
 }
 
+// The entries of `all` named in `names`, in the order of `names` (CLI11 has checked them).
+template <class Entry>
+std::vector<Entry> Pick(const std::vector<Entry>& all, const std::vector<std::string>& names) {
+  std::vector<Entry> picked;
+  for (const std::string& name : names)
+    for (const Entry& entry : all)
+      if (name == entry.name) picked.push_back(entry);
+  return picked;
+}
+
 }  // namespace
 }  // namespace unthrottle::learner
 
@@ -202,15 +213,25 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"torch", "eigen", "both"}));
   app.add_option("--seconds", seconds, "timed seconds per case (after 200 warm-up updates)");
   app.add_option("--threads", thread_counts, "sac.num_threads values, each a row")->delimiter(',');
+  std::vector<std::string> size_names = {"toy", "driving"};
+  std::vector<std::string> arm_names = {"baseline", "gated", "ungated"};
+  app.add_option("--sizes", size_names, "network sizes to run, in this order")
+      ->delimiter(',')
+      ->check(CLI::IsMember({"toy", "driving"}));
+  app.add_option("--arms", arm_names, "arms to run, in this order")
+      ->delimiter(',')
+      ->check(CLI::IsMember({"baseline", "gated", "ungated"}));
   CLI11_PARSE(app, argc, argv);
   const bool both = backend == "both";
   const std::vector<std::string> backends =
       both ? std::vector<std::string>{"torch", "eigen"} : std::vector<std::string>{backend};
 
-  const std::vector<Size> sizes = {{"toy", 2, 1, {64, 64}, 256},
-                                   {"driving", 259, 2, {256, 256}, 256}};
-  const std::vector<Arm> arms = {
+  const std::vector<Size> all_sizes = {{"toy", 2, 1, {64, 64}, 256},
+                                       {"driving", 259, 2, {256, 256}, 256}};
+  const std::vector<Arm> all_arms = {
       {"baseline", true, 0.9, 0.001}, {"gated", false, 0.9, 0.001}, {"ungated", false, 0.0, 0.0}};
+  const std::vector<Size> sizes = Pick(all_sizes, size_names);
+  const std::vector<Arm> arms = Pick(all_arms, arm_names);
   std::vector<std::string> rows;
   std::vector<std::string> floors;
   // The eigen backend's wall-clock rate per size, arm and thread count, and its one-thread floor.
@@ -259,9 +280,8 @@ int main(int argc, char** argv) {
     return 1;
   }
   // After the backends ran, so that every library they load is mapped.
-  std::printf(
-      "backend: %s, %.1f s per case, %d cores\n%s\n\n",
-      backend.c_str(), seconds, unthrottle::MachineCores(), FormatBlasInfo(DescribeBlas()).c_str());
+  std::printf("backend: %s, %.1f s per case, %d cores\n%s\n\n", backend.c_str(), seconds,
+              unthrottle::MachineCores(), FormatBlasInfo(DescribeBlas()).c_str());
   std::printf(
       "floor: one update's dense-layer multiply-accumulates at this machine's Eigen GEMM "
       "rate, one thread\n%-8s %-9s %12s %12s %12s\n",
