@@ -22,16 +22,16 @@ void ActorForward(const ActorLayout& layout, const float* theta,
   const DenseLayout& first = layout.hidden[0];
   Eigen::MatrixXf& h0 = activations.hidden[0];
   // The first layer reads the two batch arrays where they are; later layers see 2B columns.
-  Affine(WeightOf(theta, first), BiasOf(theta, first), obs, h0.leftCols(batch), workspace);
-  Affine(WeightOf(theta, first), BiasOf(theta, first), next_obs, h0.rightCols(batch), workspace);
-  Relu(h0);
+  Affine(WeightOf(theta, first), BiasOf(theta, first), obs, h0.leftCols(batch), workspace,
+         /*relu=*/true);
+  Affine(WeightOf(theta, first), BiasOf(theta, first), next_obs, h0.rightCols(batch), workspace,
+         /*relu=*/true);
   for (size_t i = 1; i < layout.hidden.size(); ++i) {
     Affine(WeightOf(theta, layout.hidden[i]), BiasOf(theta, layout.hidden[i]),
-           activations.hidden[i - 1], activations.hidden[i], workspace);
-    Relu(activations.hidden[i]);
+           activations.hidden[i - 1], activations.hidden[i], workspace, /*relu=*/true);
   }
   Affine(WeightOf(theta, layout.head), BiasOf(theta, layout.head), activations.hidden.back(),
-         activations.head, workspace);
+         activations.head, workspace, /*relu=*/false);
 }
 
 void ActorBackward(const ActorLayout& layout, const float* theta,
@@ -46,23 +46,19 @@ void ActorBackward(const ActorLayout& layout, const float* theta,
     AffineGradient(layer, delta.leftCols(batch), in, gradient, workspace);
     if (bypass) AffineGradient(layer, delta.rightCols(batch), in, bypass_gradient, workspace);
   };
-  auto relu_backward = [&](const Eigen::MatrixXf& activation, auto&& delta) {
-    ReluBackward(activation.leftCols(batch), delta.leftCols(batch));
-    if (bypass) ReluBackward(activation.leftCols(batch), delta.rightCols(batch));
-  };
 
+  // Both halves of a delta pass the ReLUs of s: column j through activation column j mod B.
   const size_t last = layout.hidden.size() - 1;
   gradients(layout.head, head_grad, activations.hidden[last].leftCols(batch));
-  auto delta = activations.delta[last].leftCols(columns);
-  Gemm(WeightOf(theta, layout.head).transpose(), head_grad, delta, /*accumulate=*/false, workspace);
-  relu_backward(activations.hidden[last], delta);
+  ProductThroughRelu(WeightOf(theta, layout.head).transpose(), head_grad,
+                     activations.delta[last].leftCols(columns),
+                     activations.hidden[last].leftCols(batch), workspace);
   for (size_t i = last; i > 0; --i) {
     const auto current = activations.delta[i].leftCols(columns);
     gradients(layout.hidden[i], current, activations.hidden[i - 1].leftCols(batch));
-    auto below = activations.delta[i - 1].leftCols(columns);
-    Gemm(WeightOf(theta, layout.hidden[i]).transpose(), current, below, /*accumulate=*/false,
-         workspace);
-    relu_backward(activations.hidden[i - 1], below);
+    ProductThroughRelu(WeightOf(theta, layout.hidden[i]).transpose(), current,
+                       activations.delta[i - 1].leftCols(columns),
+                       activations.hidden[i - 1].leftCols(batch), workspace);
   }
   gradients(layout.hidden[0], activations.delta[0].leftCols(columns), obs);
 }

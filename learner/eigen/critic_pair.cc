@@ -54,9 +54,8 @@ void BackToFirstLayer(const CriticPairLayout& layout, const float* theta, int c,
     const auto delta_here = Half(activations.delta[i], c, h_here, n);
     const auto in = Half(activations.hidden[i - 1], c, h_below, n);
     AffineGradient(layer, delta_here, in, gradient, workspace);
-    auto below = Half(activations.delta[i - 1], c, h_below, n);
-    Gemm(WeightOf(theta, layer).transpose(), delta_here, below, /*accumulate=*/false, workspace);
-    ReluBackward(in, below);
+    ProductThroughRelu(WeightOf(theta, layer).transpose(), delta_here,
+                       Half(activations.delta[i - 1], c, h_below, n), in, workspace);
   }
 }
 
@@ -89,18 +88,18 @@ void CriticForward(const CriticPairLayout& layout, const float* theta, int c,
   const auto weight = InputWeight(layout, theta, c);
   auto first = Half(activations.hidden[0], c, h0, n);
   Affine(weight.leftCols(layout.obs_dim), InputBias(layout, theta, c), obs, first.leftCols(m),
-         workspace);
+         workspace, /*relu=*/false);
   for (Index column = m; column < n; column += m) first.middleCols(column, m) = first.leftCols(m);
-  Gemm(weight.rightCols(layout.act_dim), action, first, /*accumulate=*/true, workspace);
-  Relu(first);
+  GemmEpilogue relu;
+  relu.relu = true;
+  Gemm(weight.rightCols(layout.act_dim), action, first, /*accumulate=*/true, workspace, relu);
   const int layers = static_cast<int>(activations.hidden.size());
   for (int i = 1; i < layers; ++i) {
     const Index h = layout.hidden_size(i), h_below = layout.hidden_size(i - 1);
     const DenseLayout& layer = layout.hidden[c][i - 1];
     auto out = Half(activations.hidden[i], c, h, n);
     Affine(WeightOf(theta, layer), BiasOf(theta, layer),
-           Half(activations.hidden[i - 1], c, h_below, n), out, workspace);
-    Relu(out);
+           Half(activations.hidden[i - 1], c, h_below, n), out, workspace, /*relu=*/true);
   }
   const Index h_last = layout.hidden_size(layers - 1);
   auto q = activations.q.col(c).head(n);

@@ -10,36 +10,26 @@
 
 namespace unthrottle::learner::eigen {
 
-// out = W in + b.
+// out = W in + b, then max(out, 0) when `relu`.
 template <class WeightT, class BiasT, class In, class Out>
 void Affine(const WeightT& weight, const BiasT& bias, const In& in, Out&& out,
-            GemmWorkspace& workspace) {
-  out.colwise() = bias;
-  Gemm(weight, in, out, /*accumulate=*/true, workspace);
+            GemmWorkspace& workspace, bool relu) {
+  GemmEpilogue epilogue;
+  epilogue.bias = bias.data();
+  epilogue.relu = relu;
+  Gemm(weight, in, out, /*accumulate=*/false, workspace, epilogue);
 }
 
-// x = max(x, 0) in place.
-template <class X>
-void Relu(X&& x) {
-  x = x.cwiseMax(0.0f);
-}
-
-// delta = activation > 0 ? delta : 0, the ReLU's backward from its output (as LibTorch's
-// threshold_backward). Plain loops per column, written so that the compiler emits
-// compare-and-mask vector code (Eigen 3.4's select is scalar and branches).
-inline void MaskByPositive(const float* __restrict activation, float* __restrict values,
-                           Eigen::Index count) {
-  for (Eigen::Index i = 0; i < count; ++i) {
-    const float kept = values[i];
-    values[i] = activation[i] > 0.0f ? kept : 0.0f;
-  }
-}
-
-template <class Delta, class Activation>
-void ReluBackward(const Activation& activation, Delta&& delta) {
-  for (Eigen::Index j = 0; j < delta.cols(); ++j) {
-    MaskByPositive(&activation.coeffRef(0, j), &delta.coeffRef(0, j), delta.rows());
-  }
+// out = (W in) masked by the ReLU's backward: 0 where activation(i, j mod activation.cols())
+// is not positive.
+template <class WeightT, class In, class Out, class Activation>
+void ProductThroughRelu(const WeightT& weight, const In& in, Out&& out,
+                        const Activation& activation, GemmWorkspace& workspace) {
+  GemmEpilogue epilogue;
+  epilogue.gate = activation.data();
+  epilogue.gate_stride = activation.outerStride();
+  epilogue.gate_period = activation.cols();
+  Gemm(weight, in, out, /*accumulate=*/false, workspace, epilogue);
 }
 
 // dLoss/dW = delta in^T and dLoss/db = sum over columns of delta, written into `gradient`

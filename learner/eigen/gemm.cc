@@ -80,11 +80,37 @@ void Gemv(Index m, Index k, GemmOperand a, const float* x, Index x_incr, float* 
     for (Index i = 0; i < m; ++i) res[i * res_incr] = out[i];
 }
 
-// Columns [first, first + n) of c = a b for a (m x k), where the whole product has `total_n`
-// columns, on pool thread `thread`.
+// Columns [first, first + n) of c (m rows) set to the epilogue's bias, or zeroed when the
+// product does not accumulate, before a product that accumulates into them.
+void Prefill(const GemmEpilogue& epilogue, Index m, Index first, Index n, float* c, Index ldc,
+             bool accumulate) {
+  for (Index j = first; j < first + n; ++j) {
+    if (epilogue.bias != nullptr)
+      std::copy_n(epilogue.bias, m, c + j * ldc);
+    else if (!accumulate)
+      std::fill_n(c + j * ldc, m, 0.0f);
+  }
+}
+
+// The epilogue's passes after the product over columns [first, first + n) of c (m rows).
+void Finish(const GemmEpilogue& epilogue, Index m, Index first, Index n, float* c, Index ldc) {
+  if (epilogue.relu) {
+    Eigen::Map<Eigen::MatrixXf, 0, Eigen::OuterStride<>> columns(c + first * ldc, m, n,
+                                                                 Eigen::OuterStride<>(ldc));
+    columns = columns.cwiseMax(0.0f);
+  }
+  if (epilogue.gate != nullptr)
+    for (Index j = first; j < first + n; ++j)
+      MaskByPositive(epilogue.gate + (j % epilogue.gate_period) * epilogue.gate_stride, c + j * ldc,
+                     m);
+}
+
+// Columns [first, first + n) of c = a b for a (m x k), through `epilogue`, where the whole
+// product has `total_n` columns, on pool thread `thread`.
 template <int LhsOrder, int RhsOrder>
 void RunColumns(Index m, Index total_n, Index k, Index first, Index n, GemmOperand a, GemmOperand b,
-                float* c, Index ldc, bool accumulate, GemmWorkspace& workspace, int thread) {
+                float* c, Index ldc, bool accumulate, const GemmEpilogue& epilogue,
+                GemmWorkspace& workspace, int thread) {
   if (n == 0) return;
   if (Gemm64Applies(m, total_n, k)) {
     // The same bound as Eigen's packed blocks (kc = k, mc <= m, nc <= total_n), so that a
@@ -92,14 +118,13 @@ void RunColumns(Index m, Index total_n, Index k, Index first, Index n, GemmOpera
     if (k * std::max(m, total_n) > workspace.capacity())
       throw std::logic_error("Gemm: product larger than its workspace was reserved for");
     const bool b_rows = RhsOrder == Eigen::RowMajor;
-    Gemm64(n, k, a.data, a.stride, LhsOrder == Eigen::RowMajor,
-           b.data + first * (b_rows ? 1 : b.stride), b_rows ? b.stride : 1, b_rows ? 1 : b.stride,
-           c + first * ldc, ldc, accumulate, workspace.packed_lhs(thread));
+    Gemm64(first, n, k, a.data, a.stride, LhsOrder == Eigen::RowMajor, b.data,
+           b_rows ? b.stride : 1, b_rows ? 1 : b.stride, c, ldc, accumulate, epilogue,
+           workspace.packed_lhs(thread));
     return;
   }
-  // Zeroed here, by the thread that computes these columns, so that they stay in its cache.
-  if (!accumulate)
-    for (Index j = first; j < first + n; ++j) std::fill_n(c + j * ldc, m, 0.0f);
+  // Prefilled here, by the thread that computes these columns, so that they stay in its cache.
+  Prefill(epilogue, m, first, n, c, ldc, accumulate);
   WorkspaceBlocking blocking(m, total_n, k, workspace, thread);
   const float* b_columns = b.data + first * (RhsOrder == Eigen::RowMajor ? 1 : b.stride);
   Eigen::internal::general_matrix_matrix_product<Index, float, LhsOrder, false, float, RhsOrder,
@@ -110,22 +135,24 @@ void RunColumns(Index m, Index total_n, Index k, Index first, Index n, GemmOpera
                                                                                  c + first * ldc, 1,
                                                                                  ldc, 1.0f,
                                                                                  blocking);
+  Finish(epilogue, m, first, n, c, ldc);
 }
 
 template <int LhsOrder, int RhsOrder>
 void Run(Index m, Index n, Index k, GemmOperand a, GemmOperand b, float* c, Index ldc,
-         bool accumulate, GemmWorkspace& workspace) {
+         bool accumulate, const GemmEpilogue& epilogue, GemmWorkspace& workspace) {
   WorkerPool* pool = workspace.pool();
   const bool split = pool != nullptr && pool->threads() > 1 && n >= 2 * kColumnGroup &&
                      static_cast<double>(m) * static_cast<double>(n) * static_cast<double>(k) >=
                          kParallelMultiplyAdds;
   if (!split)
-    return RunColumns<LhsOrder, RhsOrder>(m, n, k, 0, n, a, b, c, ldc, accumulate, workspace, 0);
+    return RunColumns<LhsOrder, RhsOrder>(m, n, k, 0, n, a, b, c, ldc, accumulate, epilogue,
+                                          workspace, 0);
   const int parts = pool->threads();
   pool->Run(parts, [&](int part, int thread) {
     const IndexRange columns = SplitRange(n, kColumnGroup, parts, part);
     RunColumns<LhsOrder, RhsOrder>(m, n, k, columns.begin, columns.end - columns.begin, a, b, c,
-                                   ldc, accumulate, workspace, thread);
+                                   ldc, accumulate, epilogue, workspace, thread);
   });
 }
 
@@ -151,13 +178,12 @@ void GemmWorkspace::Resize() {
 }
 
 void GemmColumnMajor(Index m, Index n, Index k, GemmOperand a, GemmOperand b, float* c, Index ldc,
-                     bool accumulate, GemmWorkspace& workspace) {
+                     bool accumulate, GemmWorkspace& workspace, const GemmEpilogue& epilogue) {
   if (m == 0 || n == 0) return;
   const bool skinny = n <= kSkinny || m <= kSkinny;
   if (k == 0 || skinny) {
-    if (!accumulate)
-      for (Index j = 0; j < n; ++j) std::fill_n(c + j * ldc, m, 0.0f);
-    if (k == 0) return;
+    Prefill(epilogue, m, 0, n, c, ldc, accumulate);
+    if (k == 0) return Finish(epilogue, m, 0, n, c, ldc);
   }
   if (n <= kSkinny) {
     // Column j of c is a times column j of b.
@@ -165,7 +191,7 @@ void GemmColumnMajor(Index m, Index n, Index k, GemmOperand a, GemmOperand b, fl
       const float* x = b.row_major ? b.data + j : b.data + j * b.stride;
       Gemv(m, k, a, x, b.row_major ? b.stride : 1, c + j * ldc, 1, workspace);
     }
-    return;
+    return Finish(epilogue, m, 0, n, c, ldc);
   }
   if (m <= kSkinny) {
     // Row i of c is b^T times row i of a.
@@ -173,14 +199,14 @@ void GemmColumnMajor(Index m, Index n, Index k, GemmOperand a, GemmOperand b, fl
       const float* x = a.row_major ? a.data + i * a.stride : a.data + i;
       Gemv(n, k, internal::Transposed(b), x, a.row_major ? 1 : a.stride, c + i, ldc, workspace);
     }
-    return;
+    return Finish(epilogue, m, 0, n, c, ldc);
   }
   constexpr int kRow = Eigen::RowMajor, kCol = Eigen::ColMajor;
   if (a.row_major && b.row_major)
-    return Run<kRow, kRow>(m, n, k, a, b, c, ldc, accumulate, workspace);
-  if (a.row_major) return Run<kRow, kCol>(m, n, k, a, b, c, ldc, accumulate, workspace);
-  if (b.row_major) return Run<kCol, kRow>(m, n, k, a, b, c, ldc, accumulate, workspace);
-  Run<kCol, kCol>(m, n, k, a, b, c, ldc, accumulate, workspace);
+    return Run<kRow, kRow>(m, n, k, a, b, c, ldc, accumulate, epilogue, workspace);
+  if (a.row_major) return Run<kRow, kCol>(m, n, k, a, b, c, ldc, accumulate, epilogue, workspace);
+  if (b.row_major) return Run<kCol, kRow>(m, n, k, a, b, c, ldc, accumulate, epilogue, workspace);
+  Run<kCol, kCol>(m, n, k, a, b, c, ldc, accumulate, epilogue, workspace);
 }
 
 }  // namespace unthrottle::learner::eigen

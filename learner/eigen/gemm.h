@@ -54,6 +54,35 @@ class GemmWorkspace {
   WorkerPool* pool_ = nullptr;
 };
 
+// What a product stores at result element (i, j) (column-major results only), from its sum
+// s = (a b)(i, j):
+//   x = s + bias[i]  with a bias (the product must not accumulate), else s + the old c(i, j)
+//       when accumulating, else s;
+//   x = max(x, 0)    with `relu`;
+//   x = gate(i, j mod gate_period) > 0 ? x : 0   with a gate (the ReLU's backward through the
+//       activations `gate`, element (i, j) at gate[i + j * gate_stride]);
+// exactly what a product followed by those passes over its result stores, in one pass where
+// the kernel allows (gemm64.h) and in those passes, per column range of a split, otherwise.
+struct GemmEpilogue {
+  const float* bias = nullptr;
+  bool relu = false;
+  const float* gate = nullptr;
+  Eigen::Index gate_stride = 0;
+  Eigen::Index gate_period = 0;
+  bool empty() const { return bias == nullptr && !relu && gate == nullptr; }
+};
+
+// values[i] = activation[i] > 0 ? values[i] : 0, the ReLU's backward from its output (as
+// LibTorch's threshold_backward). A plain loop, written so that the compiler emits
+// compare-and-mask vector code (Eigen 3.4's select is scalar and branches).
+inline void MaskByPositive(const float* __restrict activation, float* __restrict values,
+                           Eigen::Index count) {
+  for (Eigen::Index i = 0; i < count; ++i) {
+    const float kept = values[i];
+    values[i] = activation[i] > 0.0f ? kept : 0.0f;
+  }
+}
+
 // One operand in memory: element (i, j) at data[i * stride + j] when row-major, else at
 // data[i + j * stride].
 struct GemmOperand {
@@ -63,9 +92,10 @@ struct GemmOperand {
 };
 
 // c (m x n, column-major, column stride ldc) = a (m x k) * b (k x n), plus the old c when
-// `accumulate`.
+// `accumulate`, through `epilogue`.
 void GemmColumnMajor(Eigen::Index m, Eigen::Index n, Eigen::Index k, GemmOperand a, GemmOperand b,
-                     float* c, Eigen::Index ldc, bool accumulate, GemmWorkspace& workspace);
+                     float* c, Eigen::Index ldc, bool accumulate, GemmWorkspace& workspace,
+                     const GemmEpilogue& epilogue = {});
 
 namespace internal {
 
@@ -81,15 +111,21 @@ inline GemmOperand Transposed(GemmOperand operand) {
 
 }  // namespace internal
 
-// dst = lhs * rhs (accumulate = false) or dst += lhs * rhs (accumulate = true). dst must not
-// overlap either operand. Throws std::logic_error when the shapes do not fit.
+// dst = lhs * rhs (accumulate = false) or dst += lhs * rhs (accumulate = true), through
+// `epilogue` (column-major dst only). dst must not overlap either operand, nor the gate.
+// Throws std::logic_error when the shapes do not fit.
 template <class Lhs, class Rhs, class Dst>
 void Gemm(const Eigen::DenseBase<Lhs>& lhs, const Eigen::DenseBase<Rhs>& rhs,
-          const Eigen::DenseBase<Dst>& dst, bool accumulate, GemmWorkspace& workspace) {
+          const Eigen::DenseBase<Dst>& dst, bool accumulate, GemmWorkspace& workspace,
+          const GemmEpilogue& epilogue = {}) {
   Dst& out = const_cast<Dst&>(dst.derived());
   if (lhs.cols() != rhs.rows() || out.rows() != lhs.rows() || out.cols() != rhs.cols())
     throw std::logic_error("Gemm: shapes do not fit");
   if (out.innerStride() != 1) throw std::logic_error("Gemm: result without unit inner stride");
+  if (Dst::IsRowMajor && !epilogue.empty())
+    throw std::logic_error("Gemm: an epilogue needs a column-major result");
+  if (epilogue.bias != nullptr && accumulate)
+    throw std::logic_error("Gemm: a bias replaces the old result; do not accumulate as well");
   const GemmOperand a = internal::Describe(lhs);
   const GemmOperand b = internal::Describe(rhs);
   if (Dst::IsRowMajor) {
@@ -98,7 +134,7 @@ void Gemm(const Eigen::DenseBase<Lhs>& lhs, const Eigen::DenseBase<Rhs>& rhs,
                     internal::Transposed(a), out.data(), out.outerStride(), accumulate, workspace);
   } else {
     GemmColumnMajor(out.rows(), out.cols(), lhs.cols(), a, b, out.data(), out.outerStride(),
-                    accumulate, workspace);
+                    accumulate, workspace, epilogue);
   }
 }
 

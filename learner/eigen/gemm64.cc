@@ -41,9 +41,25 @@ inline void Step4(const float* a_column, const float* b_l, Index b_col, __m512 (
   }
 }
 
-inline void Store(__m512 sum, float* c, bool accumulate) {
-  const __m512 old = accumulate ? _mm512_loadu_ps(c) : _mm512_setzero_ps();
-  _mm512_storeu_ps(c, _mm512_add_ps(sum, old));
+// Column j of the result from its four row packets' sums, through the epilogue.
+inline void StoreColumn(const __m512 (&sums)[4], Index j, float* c_j, bool accumulate,
+                        const GemmEpilogue& epilogue) {
+  const __m512 zero = _mm512_setzero_ps();
+  const float* gate = epilogue.gate == nullptr
+                          ? nullptr
+                          : epilogue.gate + (j % epilogue.gate_period) * epilogue.gate_stride;
+  for (int p = 0; p < 4; ++p) {
+    const __m512 base = epilogue.bias != nullptr ? _mm512_loadu_ps(epilogue.bias + p * kPacket)
+                        : accumulate             ? _mm512_loadu_ps(c_j + p * kPacket)
+                                                 : zero;
+    __m512 x = _mm512_add_ps(sums[p], base);
+    if (epilogue.relu) x = _mm512_max_ps(x, zero);
+    if (gate != nullptr) {
+      const __m512 g = _mm512_loadu_ps(gate + p * kPacket);
+      x = _mm512_maskz_mov_ps(_mm512_cmp_ps_mask(g, zero, _CMP_GT_OQ), x);
+    }
+    _mm512_storeu_ps(c_j + p * kPacket, x);
+  }
 }
 
 }  // namespace
@@ -56,8 +72,9 @@ bool Gemm64Applies(Index m, Index n, Index k) {
   return kc == k && (mc == 48 || mc >= kRows);
 }
 
-void Gemm64(Index n, Index k, const float* a, Index a_stride, bool a_row_major, const float* b,
-            Index b_row, Index b_col, float* c, Index ldc, bool accumulate, float* packed) {
+void Gemm64(Index first, Index n, Index k, const float* a, Index a_stride, bool a_row_major,
+            const float* b, Index b_row, Index b_col, float* c, Index ldc, bool accumulate,
+            const GemmEpilogue& epilogue, float* packed) {
   if (a_row_major) {
     for (Index l = 0; l < k; ++l)
       for (Index i = 0; i < kRows; ++i) packed[l * kRows + i] = a[i * a_stride + l];
@@ -65,8 +82,9 @@ void Gemm64(Index n, Index k, const float* a, Index a_stride, bool a_row_major, 
     a_stride = kRows;
   }
   const Index peeled = k & ~(kPeel - 1);
-  Index j = 0;
-  for (; j + 4 <= n; j += 4) {
+  const Index end = first + n;
+  Index j = first;
+  for (; j + 4 <= end; j += 4) {
     Columns4 s;
     for (int q = 0; q < 4; ++q) {
       for (auto& head : s.head) head[q] = _mm512_setzero_ps();
@@ -82,13 +100,12 @@ void Gemm64(Index n, Index k, const float* a, Index a_stride, bool a_row_major, 
     for (int q = 0; q < 4; ++q) s.even[q] = _mm512_add_ps(s.even[q], s.odd[q]);
     for (; l < k; ++l) Step4(a + l * a_stride, b_j + l * b_row, b_col, s.head, s.even);
     for (int q = 0; q < 4; ++q) {
-      float* c_q = c + (j + q) * ldc;
-      for (int p = 0; p < 3; ++p) Store(s.head[p][q], c_q + p * kPacket, accumulate);
-      Store(s.even[q], c_q + 3 * kPacket, accumulate);
+      const __m512 sums[4] = {s.head[0][q], s.head[1][q], s.head[2][q], s.even[q]};
+      StoreColumn(sums, j + q, c + (j + q) * ldc, accumulate, epilogue);
     }
   }
   // The last n mod 4 columns: one chain per element.
-  for (; j < n; ++j) {
+  for (; j < end; ++j) {
     __m512 s[4];
     for (__m512& sum : s) sum = _mm512_setzero_ps();
     const float* b_j = b + j * b_col;
@@ -97,7 +114,7 @@ void Gemm64(Index n, Index k, const float* a, Index a_stride, bool a_row_major, 
       for (int p = 0; p < 4; ++p)
         s[p] = _mm512_fmadd_ps(_mm512_loadu_ps(a + l * a_stride + p * kPacket), b_lj, s[p]);
     }
-    for (int p = 0; p < 4; ++p) Store(s[p], c + j * ldc + p * kPacket, accumulate);
+    StoreColumn(s, j, c + j * ldc, accumulate, epilogue);
   }
 }
 
@@ -105,8 +122,8 @@ void Gemm64(Index n, Index k, const float* a, Index a_stride, bool a_row_major, 
 
 bool Gemm64Applies(Index, Index, Index) { return false; }
 
-void Gemm64(Index, Index, const float*, Index, bool, const float*, Index, Index, float*, Index,
-            bool, float*) {
+void Gemm64(Index, Index, Index, const float*, Index, bool, const float*, Index, Index, float*,
+            Index, bool, const GemmEpilogue&, float*) {
   throw std::logic_error("Gemm64: this build has no AVX-512");
 }
 

@@ -13,11 +13,13 @@
 // and stores s + c (c: the old result, or 0). This unit does exactly that and nothing else:
 // Gemm64Applies says when Eigen's blocking is that one, and callers use Eigen otherwise.
 //
-// Cost: 16 fused multiply-adds per 8 loads in a 64 x 4 register block, and no copy of the
-// right operand; a row-major left operand (a weight matrix in the forward pass) is first
-// transposed into `packed` (64 k floats).
+// Cost: 16 fused multiply-adds per 8 loads in a 64 x 4 register block, the epilogue applied in
+// registers, and no copy of the right operand; a row-major left operand (a weight matrix in the
+// forward pass) is first transposed into `packed` (64 k floats).
 
 #include <Eigen/Core>
+
+#include "learner/eigen/gemm.h"
 
 namespace unthrottle::learner::eigen {
 
@@ -25,13 +27,15 @@ namespace unthrottle::learner::eigen {
 // described above.
 bool Gemm64Applies(Eigen::Index m, Eigen::Index n, Eigen::Index k);
 
-// Columns [0, n) of c (64 x n, column-major, column stride ldc) = a (64 x k) b (k x n) + (the
-// old c when `accumulate`, else 0). a(i, l) at a[i + l * a_col] (column-major) when
-// !a_row_major, else at a[i * a_row + l] and copied to `packed` first; b(l, j) at
-// b[l * b_row + j * b_col]. Only when Gemm64Applies(64, total_n, k) for the whole product
-// this is a part of; then every column's result is the one Eigen's gebp gives, for any n.
-void Gemm64(Eigen::Index n, Eigen::Index k, const float* a, Eigen::Index a_stride, bool a_row_major,
-            const float* b, Eigen::Index b_row, Eigen::Index b_col, float* c, Eigen::Index ldc,
-            bool accumulate, float* packed);
+// Columns [first, first + n) of c (64 rows, column-major, column stride ldc) = a (64 x k)
+// b (k x n) + (the old c when `accumulate`, else 0), through `epilogue` (gemm.h). a(i, l) at
+// a[i + l * a_stride] (column-major) when !a_row_major, else at a[i * a_stride + l] and copied
+// to `packed` (64 k floats) first; b(l, j) at b[l * b_row + j * b_col]. Only when
+// Gemm64Applies(64, total_n, k) for the whole product of total_n columns whose columns these
+// are (`first` a multiple of 4); then every element is the one Eigen's gebp gives.
+void Gemm64(Eigen::Index first, Eigen::Index n, Eigen::Index k, const float* a,
+            Eigen::Index a_stride, bool a_row_major, const float* b, Eigen::Index b_row,
+            Eigen::Index b_col, float* c, Eigen::Index ldc, bool accumulate,
+            const GemmEpilogue& epilogue, float* packed);
 
 }  // namespace unthrottle::learner::eigen

@@ -94,6 +94,60 @@ TEST(Gemm64Test, EqualsEigensProductBitForBit) {
   }
 }
 
+// The epilogue stores what the product followed by its passes would: a bias in place of the
+// old result, then the ReLU, then the ReLU's backward through activations whose columns
+// repeat with period `gate_period` - bit for bit, on the 64-row kernel, Eigen's path and the
+// matrix-vector path.
+TEST(GemmEpilogueTest, EqualsTheProductFollowedByItsPasses) {
+  GemmWorkspace workspace;
+  workspace.Reserve(300 * 300);
+  for (const Shape shape : {Shape{64, 96, 64}, Shape{96, 40, 9}, Shape{64, 3, 64}}) {
+    const auto [m, n, k] = shape;
+    const RowMajor weight = RowMajor::Random(m, k);
+    const Eigen::MatrixXf in = Eigen::MatrixXf::Random(k, n);
+    const Eigen::VectorXf bias = Eigen::VectorXf::Random(m);
+    const Eigen::MatrixXf activation = Eigen::MatrixXf::Random(m + 5, n / 2 + 1);
+    const auto gate = activation.block(2, 0, m, n / 2 + n % 2);
+    const std::string name =
+        std::to_string(m) + " x " + std::to_string(n) + " x " + std::to_string(k);
+
+    Eigen::MatrixXf expected(m, n);
+    expected.colwise() = bias;
+    Gemm(weight, in, expected, /*accumulate=*/true, workspace);
+    expected = expected.cwiseMax(0.0f);
+    GemmEpilogue affine_relu;
+    affine_relu.bias = bias.data();
+    affine_relu.relu = true;
+    Eigen::MatrixXf actual(m, n);
+    Gemm(weight, in, actual, /*accumulate=*/false, workspace, affine_relu);
+    EXPECT_TRUE(actual == expected) << name;
+
+    Gemm(weight, in, expected, /*accumulate=*/false, workspace);
+    for (Eigen::Index j = 0; j < n; ++j)
+      for (Eigen::Index i = 0; i < m; ++i)
+        if (!(gate(i, j % gate.cols()) > 0)) expected(i, j) = 0;
+    GemmEpilogue through_relu;
+    through_relu.gate = gate.data();
+    through_relu.gate_stride = gate.outerStride();
+    through_relu.gate_period = gate.cols();
+    Gemm(weight, in, actual, /*accumulate=*/false, workspace, through_relu);
+    EXPECT_TRUE(actual == expected) << name;
+  }
+}
+
+TEST(GemmEpilogueTest, RefusesABiasWithAccumulationAndARowMajorResult) {
+  GemmWorkspace workspace;
+  workspace.Reserve(64 * 64);
+  const Eigen::MatrixXf a = Eigen::MatrixXf::Random(64, 64);
+  const Eigen::VectorXf bias = Eigen::VectorXf::Zero(64);
+  GemmEpilogue epilogue;
+  epilogue.bias = bias.data();
+  Eigen::MatrixXf c(64, 64);
+  RowMajor c_rows(64, 64);
+  EXPECT_THROW(Gemm(a, a, c, /*accumulate=*/true, workspace, epilogue), std::logic_error);
+  EXPECT_THROW(Gemm(a, a, c_rows, /*accumulate=*/false, workspace, epilogue), std::logic_error);
+}
+
 TEST(GemmWorkspaceTest, RefusesAProductLargerThanReserved) {
   GemmWorkspace workspace;
   workspace.Reserve(16);
