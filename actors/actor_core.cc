@@ -16,9 +16,12 @@ void ActorCore::OnControl(const msg::Control& control) {
   if (control.command() == msg::Control::COMMAND_CUT) cut_ = control.update();
 }
 
-ActorCore::CreditKind ActorCore::Classify(const msg::Credit& credit) const {
+ActorCore::CreditKind ActorCore::Classify(const msg::Credit& credit, uint64_t steps) const {
   if (!credit_) return CreditKind::kFirst;
   if (credit.replay_instance() != credit_->replay_instance()) return CreditKind::kRestartedReplay;
+  // One replay's credit never shrinks but there; the actor never stepped past what it had.
+  if (credit.max_actor_steps() < credit_->max_actor_steps() && credit.max_actor_steps() < steps)
+    return CreditKind::kTakenBack;
   return CreditKind::kSame;
 }
 
@@ -27,7 +30,13 @@ void ActorCore::AcceptCredit(const msg::Credit& credit, Clock::time_point now) {
       credit.actor_collected() != credit_->actor_collected())
     inserted_changed_ = now;
   credit_ = credit;
+  credit_at_ = now;
   log_.Acknowledge(credit.actor_inserted(), credit.actor_persisted());
+}
+
+std::optional<ActorCore::Clock::duration> ActorCore::CreditSilence(Clock::time_point now) const {
+  if (!credit_) return std::nullopt;
+  return now - credit_at_;
 }
 
 ActorCore::Next ActorCore::Decide(uint64_t steps, uint64_t policy_version, bool host_stop,

@@ -35,9 +35,11 @@ class ActorCore {
   static constexpr std::chrono::seconds kResendAfter{5};
 
   enum class Next {
-    kSuspend,         // Control CUT, or the host stopped it and it saves on stop
-    kStop,            // Control STOP, or the host stopped it
-    kFinish,          // the budget is used and this actor took all its credit
+    kSuspend,  // Control CUT, or the host stopped it and it saves on stop
+    kStop,     // Control STOP, or the host stopped it
+    // The budget is used and this actor took all its credit. Not the end: credit that the
+    // replay takes back from a lost actor may still come (then kStep again).
+    kFinish,
     kWaitForCredit,   // no credit yet, or all of it taken
     kWaitForWeights,  // its policy is older than the protocol allows
     kStep,
@@ -47,6 +49,10 @@ class ActorCore {
   enum class CreditKind {
     kFirst,            // the first: reconcile with what the replay holds
     kRestartedReplay,  // another replay instance: send again what it lacks
+    // The same replay, less than before and below the steps the actor took: it declared
+    // this actor lost and gave its credit to the others (replay/replay_core.h "Lost
+    // actors"). The steps beyond it are refused: start over from what the replay holds.
+    kTakenBack,
     kSame,
   };
 
@@ -70,11 +76,15 @@ class ActorCore {
   bool stop_requested() const { return stop_requested_; }
   std::optional<uint64_t> cut() const { return cut_; }
 
-  // How a credit for this actor relates to the one it holds (call before AcceptCredit).
-  CreditKind Classify(const msg::Credit& credit) const;
+  // How a credit for this actor relates to the one it holds, with `steps` taken (call before
+  // AcceptCredit).
+  CreditKind Classify(const msg::Credit& credit, uint64_t steps) const;
   // Holds the credit (the latest counts) and lets the resend log drop what it acknowledges.
   void AcceptCredit(const msg::Credit& credit, Clock::time_point now);
   const std::optional<msg::Credit>& credit() const { return credit_; }
+  // How long no credit has come by `now` (the replay republishes it every 200 ms); nullopt
+  // before the first. The actor service takes the replay for lost past a limit.
+  std::optional<Clock::duration> CreditSilence(Clock::time_point now) const;
 
   // What to do next, with `steps` taken and a policy of `policy_version`; `host_stop`: the
   // host asked the role to end; `save_on_stop`: it then saves its state.
@@ -134,6 +144,7 @@ class ActorCore {
   uint64_t sent_ = 0;
   uint64_t reported_ = 0;
   Clock::time_point inserted_changed_;  // when the credit's actor_inserted last changed
+  Clock::time_point credit_at_;         // when the latest credit came
   Clock::time_point last_resend_;
   uint64_t resent_ = 0;        // transitions sent again
   uint64_t started_over_ = 0;  // times it continued from the replay with fresh episodes

@@ -124,12 +124,19 @@ void ActorService::HandleControl(const msg::Control& control) {
 
 void ActorService::HandleCredit(const msg::Credit& credit) {
   if (credit.actor_id() != actor_id_) return;
-  switch (core_.Classify(credit)) {
+  switch (core_.Classify(credit, collector_.steps())) {
     case ActorCore::CreditKind::kFirst:
       Reconcile(credit);
       break;
     case ActorCore::CreditKind::kRestartedReplay:
       CatchUpRestartedReplay(credit);
+      break;
+    case ActorCore::CreditKind::kTakenBack:
+      spdlog::warn(
+          "{}: the replay took back its credit (now {} steps, {} taken): it declared this actor "
+          "lost while it was silent, and refuses the steps beyond",
+          name_, credit.max_actor_steps(), collector_.steps());
+      StartOverAt(credit.actor_inserted());
       break;
     case ActorCore::CreditKind::kSame:
       break;
@@ -216,11 +223,26 @@ void ActorService::ResendIfStuck() {
   transitions_.Publish(resend->report);
 }
 
+std::optional<std::string> ActorService::ReplayLost(Clock::time_point now) const {
+  const std::optional<Clock::duration> silence = core_.CreditSilence(now);
+  if (!silence || *silence < options_.replay_lost_after) return std::nullopt;
+  return fmt::format(
+      "{}: no credit from the replay for {:.0f} s (it republishes it every 0.2 s): the replay, "
+      "or the network to its host, is taken for lost; the actor stops after {} steps ({} sent)",
+      name_, Seconds(*silence), collector_.steps(), core_.sent());
+}
+
 void ActorService::Resend(const std::vector<msg::TransitionBatch>& batches) {
   if (batches.empty()) return;
-  if (!wire::WaitForMatched(transitions_, 1, kReaderTimeout))
-    throw std::runtime_error(name_ + ": no replay reader on '" + wire::kTransitionsTopic.name +
-                             "' to send " + std::to_string(batches.size()) + " batches again to");
+  // Waits no longer than the replay may stay silent before it is taken for lost.
+  const Clock::duration wait = options_.replay_lost_after -
+                               core_.CreditSilence(Clock::now()).value_or(Clock::duration::zero());
+  if (!wire::WaitForMatched(transitions_, 1, std::max<Clock::duration>(wait, kPollInterval))) {
+    throw std::runtime_error(ReplayLost(Clock::now())
+                                 .value_or(name_ + ": no replay reader on '" +
+                                           wire::kTransitionsTopic.name + "' to send " +
+                                           std::to_string(batches.size()) + " batches again to"));
+  }
   for (const msg::TransitionBatch& batch : batches) transitions_.Publish(batch);
   core_.CountResent(batches);
 }
@@ -262,6 +284,8 @@ bool ActorService::AwaitFirstWeights() {
       return true;
     }
     if (auto weights = weights_.Take(kPollInterval)) HandleWeights(std::move(*weights));
+    // Heard while it waits: the replay takes an actor it never hears for lost.
+    if (Clock::now() - last_stats_ >= kStatsInterval) PublishStats(Clock::now());
     if (!policy_ && Clock::now() - last_log >= kLogInterval) {
       last_log = Clock::now();
       spdlog::info("{}: waiting for weights on '{}' ({:.0f} s)", name_, wire::kWeightsTopic.name,
@@ -277,6 +301,7 @@ bool ActorService::AwaitReplayReader() {
     DrainInputs();
     if (Stopped()) return false;
     const Clock::time_point now = Clock::now();
+    if (now - last_stats_ >= kStatsInterval) PublishStats(now);
     if (now - started >= kReaderTimeout) {
       throw std::runtime_error(name_ + ": no reader matched on '" + wire::kTransitionsTopic.name +
                                "' within " + std::to_string(kReaderTimeout.count()) +
@@ -322,6 +347,7 @@ void ActorService::Run() {
   for (;;) {
     DrainInputs();
     const Clock::time_point now = Clock::now();
+    if (const std::optional<std::string> lost = ReplayLost(now)) throw std::runtime_error(*lost);
     if (now - last_stats_ >= kStatsInterval) PublishStats(now);
     resend_log_.LogIfDue(now);
     switch (core_.Decide(collector_.steps(), policy_->version(), context_.stop.load(),
@@ -335,8 +361,11 @@ void ActorService::Run() {
                      core_.sent());
         return;
       case ActorCore::Next::kFinish:
-        Finish();
-        return;
+        // Not the end of the role: credit taken back from a lost actor may still come.
+        if (!finished_) Finish();
+        ResendIfStuck();
+        if (auto credit = credit_.Take(kPollInterval)) HandleCredit(credit->message);
+        continue;
       case ActorCore::Next::kWaitForCredit:
         BeginWait(Wait::kCredit);
         ResendIfStuck();
@@ -348,6 +377,13 @@ void ActorService::Run() {
         if (auto weights = weights_.Take(kPollInterval)) HandleWeights(std::move(*weights));
         continue;
       case ActorCore::Next::kStep:
+        if (finished_) {
+          finished_ = false;
+          spdlog::info(
+              "{}: more credit after the budget was used (taken back from a lost actor): "
+              "stepping on from {} steps",
+              name_, collector_.steps());
+        }
         EndWait();
         StepEnvironments();
         continue;
@@ -434,8 +470,10 @@ void ActorService::Finish() {
     spdlog::warn("{}: the replay did not acknowledge the last transitions within {} s", name_,
                  kAckTimeout.count());
   }
-  spdlog::info("{}: budget exhausted; done after {} steps ({} sent, {} episodes)", name_,
-               collector_.steps(), core_.sent(), episodes_ended_);
+  spdlog::info(
+      "{}: budget exhausted after {} steps ({} sent, {} episodes); waiting for the run's end "
+      "(or for credit handed back from a lost actor)",
+      name_, collector_.steps(), core_.sent(), episodes_ended_);
 }
 
 void ActorService::PublishStats(Clock::time_point now) {

@@ -6,9 +6,11 @@
 // Per step of the loop, in this order:
 // 1. Take what arrived: Control (STOP ends the role), Credit for this actor (the latest
 //    counts), weights (the newest is loaded).
-// 2. Done when ctx.stop or STOP, or when the credit says budget_exhausted and this actor has
-//    taken all its credit: then the blame windows are emptied (blame 0), everything is sent,
-//    and Run waits (bounded) for the replay to acknowledge before it returns.
+// 2. Done when ctx.stop or STOP: Run returns. When the credit says budget_exhausted and this
+//    actor has taken all its credit, the blame windows are emptied (blame 0), everything is
+//    sent, it waits (bounded) for the replay to acknowledge, and then it waits for STOP or
+//    ctx.stop: the budget can grow again when the replay hands it the credit of an actor it
+//    declared lost (replay/replay_service.h), and then the actor steps on.
 // 3. Needs credit: own_steps < max_actor_steps. A step of K environments uses K steps of
 //    credit; with fewer left it steps only that many environments (round-robin), so credit is
 //    never exceeded and a lead below K cannot stall the run.
@@ -26,8 +28,8 @@
 //    EpisodeSummary goes on `episodes`).
 // own_reported is the actor_steps of the last batch sent; collected_total and actor_collected
 // come with the credit (replay/rate_limiter.h).
-// About once a second it publishes Stats{role "actor/<id>"} on `stats` ("finished" = 1 in
-// the last one when the budget is used).
+// About once a second it publishes Stats{role "actor/<id>"} on `stats` ("finished" = 1 while
+// the budget is used), also while it waits: the replay takes an actor silent for 10 s for lost.
 //
 // Blame windows and flow control: for environments with failure semantics
 // (EnvSpec.has_failures), each blame window holds up to actor.blame_history transitions of the
@@ -41,6 +43,13 @@
 //
 // A restarted actor (its first credit reports actor_inserted > 0) continues its step count
 // from actor_inserted.
+//
+// Lost peers: a credit of the same replay below both the previous one and the steps taken
+// means the replay declared this actor lost and gave its credit away (it was silent for too
+// long, a network cut): the steps beyond are refused there, and the actor continues from what
+// the replay holds with fresh episodes. No credit at all for replay_lost_after (60 s; the
+// replay republishes it every 200 ms) means the replay or the network to it is gone: Run
+// throws std::runtime_error saying so (the run cannot go on without the replay).
 //
 // Resume and faults (the run's state, deploy/run_folder.h):
 // - Control CUT (the learner cut the run), and ctx.stop when save_on_stop is set: the blame
@@ -90,6 +99,9 @@ struct ActorServiceOptions {
   // Save the state when ctx.stop ends the run. The process main sets it: there only
   // SIGINT/SIGTERM set ctx.stop.
   bool save_on_stop = false;
+  // No credit for this long: the replay is taken for lost (above). deploy/dds/README.md says
+  // why 60 s.
+  std::chrono::steady_clock::duration replay_lost_after = std::chrono::seconds(60);
 };
 
 class ActorService {
@@ -102,7 +114,8 @@ class ActorService {
 
   // Runs the actor until done (see above). Throws std::invalid_argument on weights that do
   // not fit the environment, std::runtime_error when no replay reader appears on
-  // `transitions` within a minute, wire::WireError when a publish fails.
+  // `transitions` within a minute or the replay is taken for lost, wire::WireError when a
+  // publish fails.
   void Run();
 
  private:
@@ -121,7 +134,11 @@ class ActorService {
   void CatchUpRestartedReplay(const msg::Credit& credit);
   // Continues from `have` transitions in the replay with fresh episodes.
   void StartOverAt(uint64_t have);
+  // Sends batches again once the replay's reader is matched; throws when it is not before the
+  // replay is taken for lost.
   void Resend(const std::vector<msg::TransitionBatch>& batches);
+  // Why the replay is taken for lost at `now`, or nullopt.
+  std::optional<std::string> ReplayLost(Clock::time_point now) const;
   // While waiting: the replay has held fewer transitions than were sent for
   // ActorCore::kResendAfter (batches to a restarting replay were lost): sends the rest again.
   void ResendIfStuck();
@@ -182,7 +199,7 @@ class ActorService {
   uint64_t weights_rejected_ = 0;  // weights messages that failed the policy's checks
   double credit_wait_s_ = 0;
   double weights_wait_s_ = 0;
-  bool finished_ = false;  // the budget is used: Run returns
+  bool finished_ = false;  // the budget is used (until more credit comes)
   uint64_t resends_ = 0;   // times ResendIfStuck sent transitions again
   IntervalTally resend_log_;
 };

@@ -213,6 +213,15 @@ class Launch {
 
   void TakeControl() {
     while (auto control = control_in_.Poll()) {
+      // A role that took another for lost stops the run (replay/replay_service.h): its reason
+      // is the run's error.
+      if (control->message.command() == msg::Control::COMMAND_STOP &&
+          control->sender != "launcher") {
+        Record(control->sender, "stopped the run: " + control->message.reason(), "run stopped");
+        throw std::runtime_error(control->message.reason() +
+                                 "; continue the run with `unthrottle run --resume " +
+                                 outcome_.run_dir.string() + "`");
+      }
       if (control->message.command() != msg::Control::COMMAND_CUT) continue;
       cut_ = control->message.update();
       suspending_ = true;

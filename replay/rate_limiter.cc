@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <numeric>
 #include <stdexcept>
 #include <string>
 
@@ -22,6 +21,24 @@ RateLimiter::RateLimiter(const RateLimiterOptions& options) : options_(options) 
   state_.actor_inserted.assign(options.num_actors, 0);
   state_.actor_credit.assign(options.num_actors, 0);
   state_.actor_collected.assign(options.num_actors, 0);
+  withdrawn_.assign(options.num_actors, false);
+  Grant();
+}
+
+uint64_t RateLimiter::Withdraw(uint32_t actor_id) {
+  if (withdrawn_[actor_id]) return 0;
+  withdrawn_[actor_id] = true;
+  uint64_t& credit = state_.actor_credit[actor_id];
+  const uint64_t unused = credit - state_.actor_collected[actor_id];
+  credit -= unused;
+  granted_total_ -= unused;
+  Grant();
+  return unused;
+}
+
+void RateLimiter::Rejoin(uint32_t actor_id) {
+  if (!withdrawn_[actor_id]) return;
+  withdrawn_[actor_id] = false;
   Grant();
 }
 
@@ -87,12 +104,15 @@ void RateLimiter::Grant() {
   const uint64_t allowance = Allowance();
   if (allowance <= granted_total_) return;
   const uint64_t room = allowance - granted_total_;
-  const uint32_t n = options_.num_actors;
   std::vector<uint64_t>& credit = state_.actor_credit;
   auto unused = [this](uint32_t i) { return state_.actor_credit[i] - state_.actor_collected[i]; };
 
-  std::vector<uint32_t> order(n);
-  std::iota(order.begin(), order.end(), 0u);
+  std::vector<uint32_t> order;
+  for (uint32_t i = 0; i < options_.num_actors; ++i)
+    if (!withdrawn_[i]) order.push_back(i);
+  // With every actor withdrawn the room waits for one to come back.
+  if (order.empty()) return;
+  const uint32_t n = static_cast<uint32_t>(order.size());
   std::sort(order.begin(), order.end(), [&](uint32_t a, uint32_t b) {
     return unused(a) != unused(b) ? unused(a) < unused(b) : a < b;
   });

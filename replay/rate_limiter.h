@@ -94,10 +94,24 @@ class RateLimiter {
   void RecordCollected(uint32_t actor_id, uint64_t actor_steps);
 
   // Records that one request was served (the caller checked CanServe). S grows by one, which
-  // may raise G; the new room G - sum_i C_i goes to the actors with the least unused credit
+  // may raise G; the new room G - sum_i C_i goes to the (not withdrawn) actors with the least
+  // unused credit
   // (C_i - actor_inserted_i), levelling them; a remainder that cannot be levelled goes one
   // step each to the actors granted least so far, then the lowest ids.
   void RecordServe();
+
+  // Actor `actor_id` (< N) is taken for gone (the replay has not heard from it for a while,
+  // replay_service.h): its unused credit C_i - E_i goes back, C_i = E_i, and is handed to
+  // the other actors at once; it gets no credit while withdrawn. Without this, a lost actor's
+  // unused credit would hold back the last steps of the budget for good. Returns the steps
+  // taken back (0 when already withdrawn). Not kept by snapshots: a restored replay hears from
+  // every actor anew.
+  uint64_t Withdraw(uint32_t actor_id);
+  // A withdrawn actor was heard from again: it takes part in Grant again (from the next room
+  // on). Steps it reports beyond its credit count as for any actor that ran past its credit
+  // (RecordCollected); past total_steps its batches are refused (ReplayCore::Admit).
+  void Rejoin(uint32_t actor_id);
+  bool withdrawn(uint32_t actor_id) const { return withdrawn_[actor_id]; }
 
   // G, in steps: min(T, StepsToServe(S + 1) + L - 1).
   uint64_t Allowance() const;
@@ -139,6 +153,7 @@ class RateLimiter {
   State state_;
   uint64_t granted_total_ = 0;
   uint64_t collected_total_ = 0;  // sum_i actor_collected
+  std::vector<bool> withdrawn_;   // N entries
 };
 
 }  // namespace unthrottle::replay

@@ -56,7 +56,8 @@ ReplayCore::ReplayCore(const config::RunConfig& config)
     : spec_(SpecOf(config)),
       table_(TableOptionsOf(config, spec_)),
       repeat_sampler_(DeriveSeed(config.seed(), SeedRole::kReplaySampler, /*actor_id=*/1)),
-      limiter_(LimiterOptionsOf(config)) {}
+      limiter_(LimiterOptionsOf(config)),
+      liveness_(limiter_.options().num_actors) {}
 
 AdmitResult ReplayCore::Admit(const msg::TransitionBatch& batch) {
   if (std::optional<std::string> problem = ValidateBatch(batch, spec_)) {
@@ -80,6 +81,14 @@ AdmitResult ReplayCore::Admit(const msg::TransitionBatch& batch) {
             std::to_string(count) + " transitions of actor " + std::to_string(actor) +
                 " sent after " + std::to_string(batch.actor_steps()) + " steps, of which " +
                 std::to_string(stored) + " are stored already: the batch repeats stored ones"};
+  }
+  if (liveness_[actor].credit_cut_back && batch.actor_steps() > limiter_.actor_credit(actor)) {
+    ++counters_.beyond_credit_batches;
+    return {Admission::kRejected,
+            "actor " + std::to_string(actor) + " reports " + std::to_string(batch.actor_steps()) +
+                " steps, beyond the " + std::to_string(limiter_.actor_credit(actor)) +
+                " of its credit since it was declared lost: refused (it starts over from the " +
+                std::to_string(stored) + " transitions stored)"};
   }
   const uint64_t total_steps = limiter_.options().total_steps;
   if (limiter_.inserted_total() + count > total_steps) {
@@ -153,6 +162,35 @@ bool ReplayCore::ServeNext(msg::SampleBatch* out) {
   pending_.erase(pending_.begin());
   last_served_index_ = k;
   return true;
+}
+
+void ReplayCore::StartWatch(Clock::time_point now, Clock::duration start_grace) {
+  for (Liveness& actor : liveness_) actor.expected_by = now + start_grace;
+}
+
+bool ReplayCore::HeardFrom(uint32_t actor_id, Clock::time_point now) {
+  Liveness& actor = liveness_[actor_id];
+  actor.heard = now;
+  if (!actor.lost) return false;
+  actor.lost = false;
+  limiter_.Rejoin(actor_id);
+  return true;
+}
+
+std::vector<ReplayCore::LostActor> ReplayCore::DeclareLost(Clock::time_point now,
+                                                           Clock::duration after) {
+  std::vector<LostActor> declared;
+  for (uint32_t id = 0; id < num_actors(); ++id) {
+    Liveness& actor = liveness_[id];
+    const bool silent =
+        actor.heard ? now - *actor.heard >= after : actor.expected_by && now >= *actor.expected_by;
+    if (actor.lost || !silent) continue;
+    actor.lost = true;
+    actor.credit_cut_back = true;
+    ++actors_lost_;
+    declared.push_back({id, limiter_.Withdraw(id), !actor.heard});
+  }
+  return declared;
 }
 
 msg::Credit ReplayCore::CreditFor(uint32_t actor_id) const {

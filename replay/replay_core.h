@@ -29,10 +29,12 @@
 // Cost: Admit O(count * (obs_dim + act_dim)); AddRequest O(log P) with P pending requests;
 // ServeNext O(batch_size * (obs_dim + act_dim) + N log N). Not thread-safe.
 
+#include <chrono>
 #include <cstdint>
 #include <map>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "replay/batch_validation.h"
 #include "replay/rate_limiter.h"
@@ -56,6 +58,8 @@ struct ReplayCounters {
   uint64_t gap_batches = 0;        // refused: they would leave a hole in an actor's stream
   uint64_t repeated_requests = 0;  // served once more for a restarted learner
   uint64_t skipped_requests = 0;   // counted as served by an earlier replay
+  // Refused: steps of an actor declared lost beyond the credit it was cut back to.
+  uint64_t beyond_credit_batches = 0;
 };
 
 enum class Admission { kInserted, kRejected, kDuplicate };
@@ -67,6 +71,8 @@ struct AdmitResult {
 
 class ReplayCore {
  public:
+  using Clock = std::chrono::steady_clock;
+
   // What changes besides the table; with it, all a snapshot must keep.
   struct State {
     RateLimiter::State limiter;
@@ -98,6 +104,35 @@ class ReplayCore {
   // The credit message for one actor (< num_actors) as things stand.
   msg::Credit CreditFor(uint32_t actor_id) const;
 
+  // Lost actors (replay_service.h says when the service calls these). An actor heard from
+  // once (a batch, its stats) and then silent for `after`, or never heard from by the time
+  // StartWatch set, is declared lost: its unused credit
+  // goes to the other actors (RateLimiter::Withdraw), so the run completes without it. Heard
+  // from again, it takes part in the credit again (RateLimiter::Rejoin), but whatever it
+  // reports beyond the credit it was cut back to is refused (Admit): those steps may now be
+  // another actor's, and counting both would take the run past total_steps. Such an actor
+  // learns from its credit (max_actor_steps below the steps it took) that it must start over
+  // from what the replay holds (actors/actor_core.h). Not kept by snapshots: a restored
+  // replay hears from every actor anew.
+  struct LostActor {
+    uint32_t actor_id = 0;
+    uint64_t credit_returned = 0;  // unused steps of credit handed to the others
+    bool never_heard = false;      // not heard from within the start grace
+  };
+  // From `now` on, an actor not heard from within `start_grace` is declared lost then (one
+  // that never appears would otherwise hold its share of the credit for good).
+  void StartWatch(Clock::time_point now, Clock::duration start_grace);
+  // Records that actor `actor_id` (< num_actors) was heard from at `now`; true when it had
+  // been declared lost (it takes part again from now on).
+  bool HeardFrom(uint32_t actor_id, Clock::time_point now);
+  // Declares lost, and returns, every actor not lost yet that was heard from and has been
+  // silent for `after` at `now`, or was never heard from and its start grace is over. O(N)
+  // per call, O(N log N) per actor declared lost.
+  std::vector<LostActor> DeclareLost(Clock::time_point now, Clock::duration after);
+  bool lost(uint32_t actor_id) const { return liveness_[actor_id].lost; }
+  // Actors declared lost since this replay started (one actor lost twice counts twice).
+  uint64_t actors_lost() const { return actors_lost_; }
+
   const Table& table() const { return table_; }
   Table& mutable_table() { return table_; }
   const RateLimiter& limiter() const { return limiter_; }
@@ -119,6 +154,14 @@ class ReplayCore {
   ReplayCounters counters_;
   std::map<uint64_t, uint32_t> pending_;
   uint64_t last_served_index_ = 0;
+  struct Liveness {
+    std::optional<Clock::time_point> heard;        // nullopt: never heard from
+    std::optional<Clock::time_point> expected_by;  // StartWatch: heard from by then, or lost
+    bool lost = false;
+    bool credit_cut_back = false;  // declared lost at least once since this replay started
+  };
+  std::vector<Liveness> liveness_;  // per actor
+  uint64_t actors_lost_ = 0;
 };
 
 }  // namespace unthrottle::replay

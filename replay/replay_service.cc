@@ -4,9 +4,12 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <stdexcept>
+#include <string>
 #include <utility>
 
 #include "common/role_name.h"
+#include "common/run_protocol.h"
 #include "common/seconds.h"
 #include "common/seeding.h"
 #include "proto/unthrottle/stats_keys.h"
@@ -79,13 +82,16 @@ ReplayService::ReplayService(const RoleContext& context, ReplayServiceOptions op
       transitions_(context.participant, wire::kTransitionsTopic),
       requests_(context.participant, wire::kSampleRequestsTopic),
       control_(context.participant, wire::kControlTopic),
+      stats_in_(context.participant, wire::kStatsTopic, wire::ReaderKind::kObserver),
       batches_(context.participant, wire::kSampleBatchesTopic),
+      control_out_(context.participant, wire::kControlTopic),
       credit_(context.participant, wire::kCreditTopic),
       stats_(context.participant, wire::kStatsTopic),
       waitset_(context.participant),
       last_credit_(core_.num_actors()),
       instance_(NewInstance()),
       persisted_(core_.num_actors()),
+      total_updates_(static_cast<uint64_t>(RunProtocol(context.config).total_updates())),
       resends_(RoleName::Replay().str(), Clock::now()) {
   // What a restored core holds came from a complete snapshot.
   for (uint32_t actor = 0; actor < core_.num_actors(); ++actor)
@@ -103,6 +109,7 @@ void ReplayService::Run() {
     gate->next_log = start + kReaderLogEvery;
   }
   next_credit_republish_ = start + kCreditRepublish;
+  core_.StartWatch(start, options_.actor_start_grace);
   Clock::time_point next_stats = start + kStatsEvery;
   const double snapshot_every_s = context_.config.replay().snapshot_every_s();
   const auto snapshot_every =
@@ -138,6 +145,7 @@ void ReplayService::Run() {
     }
     ServeReady();
     const Clock::time_point now = Clock::now();
+    DeclareLost(now);
     PublishCredits(now);
     resends_.LogIfDue(now);
     if (now >= next_stats) {
@@ -165,6 +173,10 @@ ReplayService::Ending ReplayService::ReceiveOnce(Clock::duration idle) {
     HandleRequest(*request);
     received = true;
   }
+  while (std::optional<wire::Received<msg::Stats>> stats = stats_in_.Poll()) {
+    if (const std::optional<RoleName> role = RoleName::Parse(stats->message.role()))
+      HeardFrom(*role, Clock::now());
+  }
   while (std::optional<wire::Received<msg::Control>> control = control_.Poll()) {
     const Ending ending = HandleControl(control->message);
     if (ending != Ending::kNone) return ending;
@@ -174,8 +186,51 @@ ReplayService::Ending ReplayService::ReceiveOnce(Clock::duration idle) {
   return Ending::kNone;
 }
 
+void ReplayService::HeardFrom(const RoleName& role, Clock::time_point now) {
+  if (role.kind() == RoleKind::kLearner) learner_heard_ = now;
+  if (!role.is_actor() || role.actor_id() >= core_.num_actors()) return;
+  if (core_.HeardFrom(role.actor_id(), now))
+    spdlog::warn("replay: {} is back after it was declared lost; it gets credit again", role.str());
+}
+
+void ReplayService::DeclareLost(Clock::time_point now) {
+  for (const ReplayCore::LostActor& lost : core_.DeclareLost(now, options_.actor_lost_after)) {
+    spdlog::warn(
+        "replay: {} {}: declared lost; its {} unused steps of credit go to the other actors",
+        RoleName::Actor(lost.actor_id).str(),
+        lost.never_heard ? fmt::format("not heard from within {:.0f} s of the replay's start",
+                                       Seconds(options_.actor_start_grace))
+                         : fmt::format("silent for {:.0f} s (no batch, no stats)",
+                                       Seconds(options_.actor_lost_after)),
+        lost.credit_returned);
+  }
+  if (!learner_heard_ || now - *learner_heard_ < options_.learner_lost_after ||
+      core_.limiter().served() >= total_updates_)
+    return;
+  const std::string why =
+      fmt::format("the learner was silent for {:.0f} s", Seconds(now - *learner_heard_)) +
+      " (no sample request, no stats) with " + std::to_string(core_.limiter().served()) + " of " +
+      std::to_string(total_updates_) +
+      " updates served: taken for lost (its process or the network to its host is gone); the "
+      "run stops";
+  spdlog::error("replay: {}", why);
+  msg::Control stop;
+  stop.set_command(msg::Control::COMMAND_STOP);
+  stop.set_reason("replay: " + why);
+  try {
+    control_out_.Publish(stop);
+    control_out_.WaitForAcknowledgments(kAckWait);
+  } catch (const wire::WireError& error) {
+    spdlog::warn("replay: STOP not published: {}", error.what());
+  }
+  PublishStats();
+  throw std::runtime_error("replay: " + why);
+}
+
 void ReplayService::HandleBatch(const wire::Received<msg::TransitionBatch>& received) {
-  const uint64_t gaps_before = core_.counters().gap_batches;
+  if (received.message.actor_id() < core_.num_actors())
+    HeardFrom(RoleName::Actor(received.message.actor_id()), Clock::now());
+  const ReplayCounters before = core_.counters();
   const AdmitResult result = core_.Admit(received.message);
   const ReplayCounters& counters = core_.counters();
   switch (result.admission) {
@@ -183,8 +238,12 @@ void ReplayService::HandleBatch(const wire::Received<msg::TransitionBatch>& rece
       ServeReady();
       return;
     case Admission::kRejected:
-      if (counters.gap_batches > gaps_before) {
+      if (counters.gap_batches > before.gap_batches) {
         resends_.Add("batches refused for a hole before them (their actor sends it again)");
+      } else if (counters.beyond_credit_batches > before.beyond_credit_batches) {
+        if (ShouldLog(counters.beyond_credit_batches))
+          spdlog::warn("replay: refused transitions batch #{} from {}: {}", received.sequence,
+                       received.sender, result.reason);
       } else if (ShouldLog(counters.rejected_batches)) {
         spdlog::warn("replay: rejected transitions batch #{} from {} (rejection {}): {}",
                      received.sequence, received.sender, counters.rejected_batches, result.reason);
@@ -197,6 +256,7 @@ void ReplayService::HandleBatch(const wire::Received<msg::TransitionBatch>& rece
 }
 
 void ReplayService::HandleRequest(const wire::Received<msg::SampleRequest>& received) {
+  HeardFrom(RoleName::Learner(), Clock::now());
   if (std::optional<std::string> problem = core_.AddRequest(received.message)) {
     const ReplayCounters& counters = core_.counters();
     if (ShouldLog(counters.rejected_requests + counters.stale_requests))
@@ -310,6 +370,8 @@ void ReplayService::PublishStats() {
   values["snapshots"] = static_cast<double>(snapshots_taken_);
   values["snapshot_failures"] = static_cast<double>(snapshot_failures_);
   values["publish_failures"] = static_cast<double>(publish_failures_);
+  values["actors_lost"] = static_cast<double>(core_.actors_lost());
+  values["beyond_credit_batches"] = static_cast<double>(counters.beyond_credit_batches);
   try {
     stats_.Publish(stats);
   } catch (const wire::WireError& error) {

@@ -21,6 +21,21 @@
 // it waits (at most 5 s) until the sample batches it served are acknowledged, so that the
 // learner's cut and this snapshot agree on what was served.
 //
+// Lost roles (deploy/dds/README.md "Network faults" says why these times):
+// - An actor heard from once (a batch on `transitions`, or its stats, which it publishes
+//   about once a second from its start until it ends) and then silent for actor_lost_after
+//   (10 s), or not heard from within actor_start_grace (60 s) of Run's start, is declared
+//   lost: logged, counted (actors_lost), and its unused credit goes to the other
+//   actors, so the run completes without it. Heard from again (a network that came back, a
+//   restarted process), it takes part again; steps it reports beyond the credit it was cut
+//   back to are refused (beyond_credit_batches) and it starts over from what is stored
+//   (ReplayCore::DeclareLost).
+// - The learner heard from once (a sample request, or its stats) and then silent for
+//   learner_lost_after (60 s) while updates are still to be served is taken for lost: the
+//   run cannot go on without it. The replay publishes Control STOP with the reason (every
+//   role that hears it ends and logs it; the launcher reports it as the run's error), and Run
+//   throws std::runtime_error with the same message.
+//
 // Each credit carries replay_instance (one value per start of this service) and
 // actor_persisted (the actor's transitions in the newest snapshot this service wrote or
 // restored), so actors know what a restarted replay lacks (actors/resend_log.h).
@@ -32,6 +47,7 @@
 
 #include "common/interval_tally.h"
 #include "common/role_context.h"
+#include "common/role_name.h"
 #include "proto/wire/pubsub.h"
 #include "proto/wire/waitset.h"
 #include "replay/replay_core.h"
@@ -46,6 +62,10 @@ struct ReplayServiceOptions {
   // Snapshot when Run returns because ctx.stop was set. The process main sets it: there only
   // SIGINT/SIGTERM set ctx.stop. A Control STOP (a finished run) never snapshots.
   bool snapshot_on_stop = false;
+  // How long an actor, or the learner, may be silent before it is taken for lost (above).
+  std::chrono::steady_clock::duration actor_lost_after = std::chrono::seconds(10);
+  std::chrono::steady_clock::duration actor_start_grace = std::chrono::seconds(60);
+  std::chrono::steady_clock::duration learner_lost_after = std::chrono::seconds(60);
 };
 
 class ReplayService {
@@ -55,7 +75,8 @@ class ReplayService {
   // loads, wire::WireError when an endpoint cannot be created.
   explicit ReplayService(const RoleContext& context, ReplayServiceOptions options = {});
 
-  // Serves until a Control STOP arrives or ctx.stop is set; returns then.
+  // Serves until a Control STOP arrives or ctx.stop is set; returns then. Throws
+  // std::runtime_error when the learner is taken for lost (above).
   void Run();
 
  private:
@@ -72,6 +93,10 @@ class ReplayService {
   };
 
   enum class Ending { kNone, kStop, kCut };
+  // The sender of a batch, a request or stats was heard from now.
+  void HeardFrom(const RoleName& role, Clock::time_point now);
+  // Declares actors silent for actor_lost_after lost; throws when the learner is lost.
+  void DeclareLost(Clock::time_point now);
   // Handles what is there on the three topics, waiting on them up to `idle` when nothing
   // is; returns what ends the run, if a Control STOP or CUT arrived.
   Ending ReceiveOnce(Clock::duration idle);
@@ -93,7 +118,10 @@ class ReplayService {
   wire::Subscriber<msg::TransitionBatch> transitions_;
   wire::Subscriber<msg::SampleRequest> requests_;
   wire::Subscriber<msg::Control> control_;
+  // Every role's stats, as an observer: which actors, and whether the learner, are alive.
+  wire::Subscriber<msg::Stats> stats_in_;
   wire::Publisher<msg::SampleBatch> batches_;
+  wire::Publisher<msg::Control> control_out_;  // STOP when the learner is lost
   wire::Publisher<msg::Credit> credit_;
   wire::Publisher<msg::Stats> stats_;
   wire::WaitSet waitset_;
@@ -108,6 +136,8 @@ class ReplayService {
   uint64_t snapshots_taken_ = 0;
   uint64_t snapshot_failures_ = 0;
   uint64_t publish_failures_ = 0;
+  std::optional<Clock::time_point> learner_heard_;  // nullopt: never
+  const uint64_t total_updates_;                    // RunProtocol::total_updates
   // Batches an actor sent again (duplicates) or after a loss (holes): expected, logged per
   // interval.
   IntervalTally resends_;

@@ -39,7 +39,7 @@ class RestartedReplayTest : public ::testing::Test {
 TEST_F(RestartedReplayTest, OnItsFirstCreditNothingIsSentAgainButTheStepsAreReported) {
   // Restarted from a snapshot holding all 4 transitions and 4 steps.
   const msg::Credit restarted = Credit(200, 4, 4, 4, /*instance=*/2);
-  ASSERT_EQ(core_.Classify(restarted), ActorCore::CreditKind::kRestartedReplay);
+  ASSERT_EQ(core_.Classify(restarted, /*steps=*/10), ActorCore::CreditKind::kRestartedReplay);
   const std::optional<std::vector<msg::TransitionBatch>> missing = core_.Missing(4);
   ASSERT_TRUE(missing) << "the log reaches back to what the replay holds";
   EXPECT_TRUE(missing->empty());

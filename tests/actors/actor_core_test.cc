@@ -62,6 +62,44 @@ TEST(ActorCoreTest, StopSuspendAndFinishComeInThatOrder) {
   EXPECT_EQ(core.cut(), 42u);
 }
 
+TEST(ActorCoreTest, AFinishedActorStepsAgainWhenTheBudgetGrowsBack) {
+  ActorCore core(MakeConfig(), 0, kObs, kAct);
+  msg::Credit used = Credit(600, 1000, 600, 600);
+  used.set_budget_exhausted(true);
+  core.AcceptCredit(used, {});
+  EXPECT_EQ(core.Decide(600, 900, false, false), ActorCore::Next::kFinish);
+  // Another actor was declared lost: its unused credit comes to this one.
+  core.AcceptCredit(Credit(650, 1000, 600, 600), {});
+  EXPECT_EQ(core.Decide(600, 900, false, false), ActorCore::Next::kStep);
+}
+
+TEST(ActorCoreTest, ACreditThatShrankBelowTheStepsTakenIsTakenBackAndOnlyThat) {
+  ActorCore core(MakeConfig(), 0, kObs, kAct);
+  core.AcceptCredit(Credit(200, 0, 0, 0, /*instance=*/1), {});
+  // Lost with 150 of 200 steps reported: cut back to 150 while the actor took 180.
+  EXPECT_EQ(core.Classify(Credit(150, 300, 150, 150), /*steps=*/180),
+            ActorCore::CreditKind::kTakenBack);
+  // Cut back, but the actor had not stepped past it: nothing refused, nothing to redo.
+  EXPECT_EQ(core.Classify(Credit(150, 300, 150, 150), /*steps=*/150), ActorCore::CreditKind::kSame);
+  // A restarted replay's credit may be below the steps taken: it gets what it lacks instead.
+  EXPECT_EQ(core.Classify(Credit(150, 300, 150, 150, /*instance=*/2), 180),
+            ActorCore::CreditKind::kRestartedReplay);
+  core.AcceptCredit(Credit(150, 300, 150, 150, /*instance=*/2), {});
+  // Its credit grows from there (the resent steps raise it): never taken back.
+  EXPECT_EQ(core.Classify(Credit(170, 320, 170, 170, /*instance=*/2), 180),
+            ActorCore::CreditKind::kSame);
+}
+
+TEST(ActorCoreTest, CreditSilenceCountsFromTheLatestCredit) {
+  ActorCore core(MakeConfig(), 0, kObs, kAct);
+  const Clock::time_point start{};
+  EXPECT_FALSE(core.CreditSilence(start + seconds(100))) << "no replay heard yet";
+  core.AcceptCredit(Credit(200, 0, 0, 0), start);
+  EXPECT_EQ(*core.CreditSilence(start + seconds(3)), seconds(3));
+  core.AcceptCredit(Credit(200, 0, 0, 0), start + seconds(5));  // republished, unchanged
+  EXPECT_EQ(*core.CreditSilence(start + seconds(65)), seconds(60));
+}
+
 TEST(ActorCoreTest, SealedBatchesCarryTheStepsAndContinueTheStream) {
   ActorCore core(MakeConfig(), /*actor_id=*/3, kObs, kAct);
   EXPECT_FALSE(core.Seal(msg::TransitionBatch(), /*steps=*/0)) << "nothing to say";
@@ -107,8 +145,8 @@ TEST(ActorCoreTest, ARestartedReplayGetsWhatItLacksOrTheActorStartsOverWhereItSt
   core.Seal(Transitions(4), 4);
   core.Seal(Transitions(6), 10);
   const msg::Credit restarted = Credit(200, 4, 4, 4, /*instance=*/2);
-  EXPECT_EQ(core.Classify(restarted), ActorCore::CreditKind::kRestartedReplay);
-  EXPECT_EQ(core.Classify(Credit(200, 4, 4, 4, /*instance=*/1)), ActorCore::CreditKind::kSame);
+  EXPECT_EQ(core.Classify(restarted, /*steps=*/10), ActorCore::CreditKind::kRestartedReplay);
+  EXPECT_EQ(core.Classify(Credit(200, 4, 4, 4, /*instance=*/1), 10), ActorCore::CreditKind::kSame);
   const std::optional<std::vector<msg::TransitionBatch>> missing = core.Missing(4);
   ASSERT_TRUE(missing);
   ASSERT_EQ(missing->size(), 1u);
@@ -129,7 +167,7 @@ TEST(ActorCoreTest, AdoptingASavedStateContinuesItsCountsAndItsUnacknowledgedBat
   unacknowledged.set_sent_before(10);
   saved.Add(unacknowledged, 15);
   core.Adopt(/*sent=*/15, /*steps=*/17, std::move(saved));
-  EXPECT_EQ(core.Classify(Credit(200, 10, 10, 10)), ActorCore::CreditKind::kFirst);
+  EXPECT_EQ(core.Classify(Credit(200, 10, 10, 10), 17), ActorCore::CreditKind::kFirst);
   ASSERT_TRUE(core.Missing(10));
   EXPECT_EQ(core.Missing(10)->size(), 1u);
   core.CountResent(*core.Missing(10));

@@ -13,11 +13,14 @@
 #include <cmath>
 #include <exception>
 #include <filesystem>
+#include <functional>
+#include <optional>
 #include <string>
 #include <thread>
 #include <vector>
 
 #include "common/role_context.h"
+#include "proto/unthrottle/stats_keys.h"
 #include "proto/wire/participant.h"
 #include "proto/wire/pubsub.h"
 #include "proto/wire/topics.h"
@@ -76,13 +79,14 @@ struct Record {
   std::vector<uint64_t> credit_at_receipt;  // the largest max_actor_steps granted before it
   std::vector<msg::EpisodeSummary> episodes;
   uint64_t inserted = 0;
-  bool finished = false;  // the actor's Run returned by itself
+  bool finished = false;  // the actor's Run returned by itself (after the fake's STOP)
   std::exception_ptr actor_error;
 };
 
-// The replay and learner of one actor, with ups = 1: request k is served at inserted >=
-// ls + k, the learner's update k publishes weights version k at once, and the allowance is
-// G = min(T, ls + served + 1 + L - 1).
+// The replay, learner and launcher of one actor, with ups = 1: request k is served at
+// inserted >= ls + k, the learner's update k publishes weights version k at once, the
+// allowance is G = min(T, ls + served + 1 + L - 1), and once all T steps are in, Control STOP
+// ends the run.
 class MiniReplayLearner {
  public:
   MiniReplayLearner(wire::Participant& participant, const config::RunConfig& config)
@@ -90,7 +94,8 @@ class MiniReplayLearner {
         transitions_(participant, wire::kTransitionsTopic),
         episodes_(participant, wire::kEpisodesTopic),
         weights_(participant, wire::kWeightsTopic),
-        credit_(participant, wire::kCreditTopic) {}
+        credit_(participant, wire::kCreditTopic),
+        control_(participant, wire::kControlTopic) {}
 
   // Serves until the actor's Run returns or `timeout` passes; `actor_done` says it returned.
   void Serve(Record& record, const std::atomic<bool>& actor_done, Clock::duration timeout) {
@@ -123,6 +128,12 @@ class MiniReplayLearner {
         weights_.Publish(WeightsFor(served));
       }
       publish_credit();
+      if (record.inserted == total) {
+        msg::Control stop;
+        stop.set_command(msg::Control::COMMAND_STOP);
+        stop.set_reason("run complete");
+        control_.Publish(stop);
+      }
     };
     while (!actor_done && Clock::now() < deadline) {
       while (auto episode = episodes_.Poll()) record.episodes.push_back(episode->message);
@@ -145,6 +156,7 @@ class MiniReplayLearner {
   wire::Subscriber<msg::EpisodeSummary> episodes_;
   wire::Publisher<msg::PolicyWeights> weights_;
   wire::Publisher<msg::Credit> credit_;
+  wire::Publisher<msg::Control> control_;
 };
 
 // One actor against the fake, both on their own participants of a fresh run.
@@ -177,7 +189,7 @@ TEST(ActorServiceTest, LockstepActsWithExactlyTheRequiredPolicyAndNeverExceedsCr
   const config::RunConfig config = LockstepConfig();
   const Record record = RunAgainstFake(config);
   if (record.actor_error) std::rethrow_exception(record.actor_error);
-  ASSERT_TRUE(record.finished) << "Run returns by itself once the budget is exhausted";
+  ASSERT_TRUE(record.finished) << "Run returns at the STOP after the budget is exhausted";
   ASSERT_EQ(record.inserted, 40u);
 
   uint64_t n = 0;  // global index of the next transition
@@ -354,51 +366,218 @@ TEST(ActorServiceTest, CountsAndSkipsWeightsOfOtherSpacesAndGoesOnWithTheRightOn
   EXPECT_EQ(rejected, 1);
 }
 
+// An actor on its own thread against a replay, learner and launcher that the test plays by
+// hand: it publishes credit, weights and Control, and reads the batches and stats.
+class HandPlayed {
+ public:
+  explicit HandPlayed(const config::RunConfig& config, ActorServiceOptions options = {})
+      : config_(config),
+        actor_participant_(Options(config.run_id(), "actor/0")),
+        fake_(Options(config.run_id(), "fake")),
+        context_{config_, actor_participant_, std::filesystem::temp_directory_path(), stop_},
+        actor_(context_, 0, options),
+        transitions_(fake_, wire::kTransitionsTopic),
+        stats_(fake_, wire::kStatsTopic),
+        weights_(fake_, wire::kWeightsTopic),
+        credit_(fake_, wire::kCreditTopic),
+        control_(fake_, wire::kControlTopic) {}
+  ~HandPlayed() {
+    stop_ = true;
+    if (thread_.joinable()) thread_.join();
+  }
+
+  void Start() {
+    EXPECT_TRUE(wire::WaitForMatched(credit_, 1, seconds(10)));
+    EXPECT_TRUE(wire::WaitForMatched(control_, 1, seconds(10)));
+    EXPECT_TRUE(wire::WaitForMatched(weights_, 1, seconds(10)));
+    thread_ = std::thread([this] {
+      try {
+        actor_.Run();
+      } catch (const std::exception& e) {
+        error_ = e.what();
+      }
+      done_ = true;
+    });
+  }
+  void Weights(uint64_t version) { weights_.Publish(WeightsFor(version)); }
+  void Credit(uint64_t max_actor_steps, uint64_t actor_inserted, bool budget_exhausted) {
+    msg::Credit credit;
+    credit.set_actor_id(0);
+    credit.set_max_actor_steps(max_actor_steps);
+    credit.set_inserted_total(actor_inserted);
+    credit.set_actor_inserted(actor_inserted);
+    credit.set_collected_total(actor_inserted);
+    credit.set_actor_collected(actor_inserted);
+    credit.set_budget_exhausted(budget_exhausted);
+    credit.set_replay_instance(1);
+    credit_.Publish(credit);
+  }
+  void Stop() {
+    msg::Control stop;
+    stop.set_command(msg::Control::COMMAND_STOP);
+    stop.set_reason("test");
+    control_.Publish(stop);
+  }
+  // Takes batches until `transitions` of them arrived (at most `timeout`); all taken so far.
+  const std::vector<msg::TransitionBatch>& AwaitTransitions(uint64_t transitions,
+                                                            Clock::duration timeout) {
+    const Clock::time_point deadline = Clock::now() + timeout;
+    while (received_ < transitions && Clock::now() < deadline) {
+      if (auto batch = transitions_.Take(milliseconds(20))) {
+        received_ += batch->message.count();
+        batches_.push_back(std::move(batch->message));
+      }
+    }
+    return batches_;
+  }
+  // The latest value of `name` in the actor's stats within `timeout` that satisfies `done`.
+  std::optional<double> AwaitStat(const char* name, const std::function<bool(double)>& done,
+                                  Clock::duration timeout) {
+    const Clock::time_point deadline = Clock::now() + timeout;
+    while (Clock::now() < deadline) {
+      auto stats = stats_.Take(milliseconds(20));
+      if (!stats || stats->sender != "actor/0") continue;
+      const auto found = stats->message.values().find(name);
+      if (found != stats->message.values().end() && done(found->second)) return found->second;
+    }
+    return std::nullopt;
+  }
+  bool AwaitDone(Clock::duration timeout) {
+    const Clock::time_point deadline = Clock::now() + timeout;
+    while (!done_ && Clock::now() < deadline) std::this_thread::sleep_for(milliseconds(10));
+    return done_;
+  }
+  const std::string& error() const { return error_; }
+
+ private:
+  const config::RunConfig config_;  // the role context refers to it
+  wire::Participant actor_participant_;
+  wire::Participant fake_;
+  std::atomic<bool> stop_{false};
+  const RoleContext context_;
+  ActorService actor_;
+  wire::Subscriber<msg::TransitionBatch> transitions_;
+  wire::Subscriber<msg::Stats> stats_;
+  wire::Publisher<msg::PolicyWeights> weights_;
+  wire::Publisher<msg::Credit> credit_;
+  wire::Publisher<msg::Control> control_;
+  std::thread thread_;
+  std::atomic<bool> done_{false};
+  std::string error_;  // what Run threw
+  std::vector<msg::TransitionBatch> batches_;
+  uint64_t received_ = 0;
+};
+
+// Past learning_starts, and no weights lag to wait on: only credit paces the actor.
+config::RunConfig CreditPacedConfig(int64_t total_steps) {
+  config::RunConfig config = LockstepConfig();
+  config.set_total_steps(total_steps);
+  config.mutable_actor()->set_flush_transitions(1);
+  config.mutable_actor()->set_max_weight_lag(1000);
+  return config;
+}
+
 TEST(ActorServiceTest, RestartedActorContinuesFromWhatTheReplayHolds) {
   config::RunConfig config = LockstepConfig();
   config.set_total_steps(25);
   config.mutable_actor()->set_flush_transitions(1);
   config.mutable_actor()->set_max_weight_lag(5);  // version 10 serves up to 25 steps
-  wire::Participant participant(Options(config.run_id(), "actor/0"));
-  wire::Participant fake(Options(config.run_id(), "fake"));
-  std::atomic<bool> stop{false};
-  const RoleContext context{config, participant, std::filesystem::temp_directory_path(), stop};
-  ActorService actor(context, 0);
-  wire::Subscriber<msg::TransitionBatch> transitions(fake, wire::kTransitionsTopic);
-  wire::Publisher<msg::PolicyWeights> weights(fake, wire::kWeightsTopic);
-  wire::Publisher<msg::Credit> credit(fake, wire::kCreditTopic);
+  HandPlayed run(config);
+  run.Start();
   // The replay holds 20 of this actor's steps: 10 updates are due, and 5 steps are left.
-  weights.Publish(WeightsFor(10));
-  ASSERT_TRUE(wire::WaitForMatched(credit, 1, seconds(10)));
-  msg::Credit message;
-  message.set_actor_id(0);
-  message.set_max_actor_steps(25);
-  message.set_inserted_total(20);
-  message.set_actor_inserted(20);
-  message.set_budget_exhausted(true);
-  credit.Publish(message);
-  std::atomic<bool> done{false};
-  std::thread thread([&] {
-    actor.Run();
-    done = true;
-  });
-  const Clock::time_point deadline = Clock::now() + seconds(10);
-  while (!done && Clock::now() < deadline) std::this_thread::sleep_for(milliseconds(10));
-  EXPECT_TRUE(done) << "the budget is exhausted once the 5 steps are taken";
-  stop = true;
-  thread.join();
+  run.Weights(10);
+  run.Credit(/*max_actor_steps=*/25, /*actor_inserted=*/20, /*budget_exhausted=*/true);
+  const std::vector<msg::TransitionBatch>& batches = run.AwaitTransitions(5, seconds(10));
+  EXPECT_TRUE(run.AwaitStat(
+      stats::kFinished, [](double v) { return v == 1; }, seconds(5)))
+      << "the budget is exhausted once the 5 steps are taken";
+  run.Stop();
+  EXPECT_TRUE(run.AwaitDone(seconds(5))) << "STOP ends Run";
+  EXPECT_EQ(run.error(), "");
   uint64_t count = 0, last_actor_steps = 0;
-  while (auto batch = transitions.Take(milliseconds(200))) {
-    for (uint32_t i = 0; i < batch->message.count(); ++i) {
-      EXPECT_EQ(batch->message.policy_version(i), 10u);
-      EXPECT_NEAR(batch->message.action(i), batch->message.mean_action(i), 1e-6)
+  for (const msg::TransitionBatch& batch : batches) {
+    for (uint32_t i = 0; i < batch.count(); ++i) {
+      EXPECT_EQ(batch.policy_version(i), 10u);
+      EXPECT_NEAR(batch.action(i), batch.mean_action(i), 1e-6)
           << "past learning_starts: no warm-up";
     }
-    count += batch->message.count();
-    last_actor_steps = batch->message.actor_steps();
+    count += batch.count();
+    last_actor_steps = batch.actor_steps();
   }
   EXPECT_EQ(count, 5u);
   EXPECT_EQ(last_actor_steps, 25u);
+}
+
+TEST(ActorServiceTest, AFinishedActorWaitsForTheRunsEndAndStepsOnWithCreditHandedBackLater) {
+  HandPlayed run(CreditPacedConfig(/*total_steps=*/40));
+  run.Start();
+  run.Weights(0);
+  run.Credit(/*max_actor_steps=*/15, /*actor_inserted=*/0, /*budget_exhausted=*/true);
+  EXPECT_EQ(run.AwaitTransitions(15, seconds(10)).back().actor_steps(), 15u);
+  EXPECT_TRUE(run.AwaitStat(
+      stats::kFinished, [](double v) { return v == 1; }, seconds(5)));
+  EXPECT_FALSE(run.AwaitDone(milliseconds(300))) << "used up, the actor still waits";
+  // Another actor was declared lost and its credit handed to this one.
+  run.Credit(/*max_actor_steps=*/25, /*actor_inserted=*/15, /*budget_exhausted=*/true);
+  const std::vector<msg::TransitionBatch>& batches = run.AwaitTransitions(25, seconds(10));
+  EXPECT_EQ(batches.back().actor_steps(), 25u);
+  EXPECT_EQ(batches.back().sent_before() + batches.back().count(), 25u);
+  EXPECT_TRUE(run.AwaitStat(
+      stats::kFinished, [](double v) { return v == 1; }, seconds(5)));
+  run.Stop();
+  EXPECT_TRUE(run.AwaitDone(seconds(5))) << "STOP ends Run";
+  EXPECT_EQ(run.error(), "");
+}
+
+TEST(ActorServiceTest, ACreditTakenBackMakesTheActorStartOverFromWhatTheReplayHolds) {
+  HandPlayed run(CreditPacedConfig(/*total_steps=*/100));
+  run.Start();
+  run.Weights(0);
+  run.Credit(/*max_actor_steps=*/12, /*actor_inserted=*/0, /*budget_exhausted=*/false);
+  ASSERT_EQ(run.AwaitTransitions(12, seconds(10)).back().actor_steps(), 12u);
+  // The replay stored 4, declared the actor lost and cut its credit back to those 4, and then
+  // granted 6 again: steps 5 to 12 are refused there.
+  run.Credit(/*max_actor_steps=*/6, /*actor_inserted=*/4, /*budget_exhausted=*/false);
+  EXPECT_EQ(run.AwaitStat(
+                "started_over", [](double v) { return v == 1; }, seconds(5)),
+            1);
+  run.Credit(/*max_actor_steps=*/10, /*actor_inserted=*/4, /*budget_exhausted=*/false);
+  const std::vector<msg::TransitionBatch>& batches = run.AwaitTransitions(12 + 6, seconds(10));
+  // After the 12 first ones, the stream continues from the replay's 4, up to the credit of 10.
+  uint64_t sent_before = 4;
+  uint64_t again = 0;
+  for (size_t b = 0; b < batches.size(); ++b) {
+    if (b < 12) continue;
+    EXPECT_EQ(batches[b].sent_before(), sent_before) << "batch " << b;
+    sent_before += batches[b].count();
+    again += batches[b].count();
+    EXPECT_LE(batches[b].actor_steps(), 10u);
+  }
+  EXPECT_EQ(again, 6u);
+  run.Stop();
+  EXPECT_TRUE(run.AwaitDone(seconds(5)));
+  EXPECT_EQ(run.error(), "");
+}
+
+TEST(ActorServiceTest, NoCreditForTheLostTimeEndsRunWithAnErrorNamingTheReplay) {
+  ActorServiceOptions options;
+  options.replay_lost_after = seconds(1);
+  HandPlayed run(CreditPacedConfig(/*total_steps=*/100), options);
+  run.Start();
+  run.Weights(0);
+  run.Credit(/*max_actor_steps=*/5, /*actor_inserted=*/0, /*budget_exhausted=*/false);
+  ASSERT_EQ(run.AwaitTransitions(5, seconds(10)).size(), 5u);
+  // Credit still coming keeps it waiting.
+  for (int i = 0; i < 8; ++i) {
+    std::this_thread::sleep_for(milliseconds(200));
+    run.Credit(5, 5, false);
+  }
+  EXPECT_FALSE(run.AwaitDone(milliseconds(0)));
+  // Then the replay falls silent.
+  ASSERT_TRUE(run.AwaitDone(seconds(5)));
+  EXPECT_NE(run.error().find("no credit from the replay for 1 s"), std::string::npos)
+      << run.error();
+  EXPECT_NE(run.error().find("taken for lost"), std::string::npos) << run.error();
 }
 
 TEST(ActorServiceTest, RejectsActorIdOutsideNumActors) {

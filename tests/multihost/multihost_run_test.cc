@@ -4,13 +4,15 @@
 // launcher (multihost_peer stop-after-final) that stops the run after the final evaluation.
 // Lockstep computes what a single loop computes, so the curve is byte for byte the one of the
 // same seed run embedded on one host; over the plain multi-host profile and over the secure
-// one (authenticated, encrypted). And a network fault: a free-running run with one actor on
-// each host, host b's link down for 5 s: the run completes, every step stored once.
+// one (authenticated, encrypted). And network faults: a free-running run with one actor on
+// each host, host b's link down for 5 s (the run completes, every step stored once) or for
+// good (its actor is declared lost and the run completes with the other one).
 
 #include <gtest/gtest.h>
 
 #include <chrono>
 #include <cstdio>
+#include <ctime>
 #include <filesystem>
 #include <functional>
 #include <map>
@@ -63,12 +65,21 @@ struct AcrossHosts {
   std::string curve;       // curve.csv
   // The last stats of the replay and of the learner, as the stand-in launcher printed them.
   std::map<std::string, std::map<std::string, double>> stats;
+  // With host b cut off: how each role there ended (nullopt: it did not, and was stopped), and
+  // when, by the wall clock, with its log.
+  struct Ended {
+    std::optional<int> status;
+    std::chrono::system_clock::time_point at;
+    fs::path log;
+  };
+  std::vector<Ended> on_b;
 };
 
 // Runs `config` (its profile, process mode) across the two hosts: replay, learner, evaluator
 // and the actors below `actors_on_a` on host a, the other actors on host b; `during` runs once
 // the roles are started (a fault to inject), then the run goes to its end. With `b_cut_off`
-// the roles on host b may never hear the STOP: they are stopped instead of awaited.
+// the roles on host b never hear the STOP: each gets 90 s more to end by itself (an actor
+// that hears no credit takes the replay for lost after 60 s), and is stopped if it does not.
 AcrossHosts RunAcrossHosts(const TestNetwork& network, config::RunConfig config,
                            const fs::path& run_dir, int actors_on_a,
                            const std::function<void()>& during = {}, bool b_cut_off = false) {
@@ -140,9 +151,10 @@ AcrossHosts RunAcrossHosts(const TestNetwork& network, config::RunConfig config,
     clean = clean && status == 0;
   }
   for (const auto& process : on_b) {
-    std::optional<int> status = process->Wait(std::chrono::seconds(b_cut_off ? 0 : 20));
+    std::optional<int> status = process->Wait(std::chrono::seconds(b_cut_off ? 90 : 20));
     if (b_cut_off) {
-      process->Stop(std::chrono::seconds(2));
+      outcome.on_b.push_back({status, std::chrono::system_clock::now(), process->log()});
+      if (!status) process->Stop(std::chrono::seconds(2));
       continue;
     }
     EXPECT_EQ(status, 0) << process->log() << ":\n" << Tail(process->log());
@@ -190,13 +202,15 @@ TEST_F(MultiHost, SecureLockstepRunAcrossTwoHostsGivesTheSingleHostCurve) {
   EXPECT_EQ(*curve, SingleHostCurve());
 }
 
-// A free-running run of two actors, actor 0 beside the replay on host a, actor 1 on host b,
-// whose link goes down `down_for` after `down_after` (for good when nullopt). Expects the run
-// to complete with every step the replay counts stored exactly once; returns the outcome.
-// (Down for good does not complete yet: the lost actor's unused credit is never used.)
+// A free-running run of two actors and `steps` steps, actor 0 beside the replay on host a,
+// actor 1 on host b, whose link goes down `down_for` after `down_after` (for good when
+// nullopt). Expects the run to complete with every step the replay counts stored exactly once;
+// returns the outcome.
 AcrossHosts RunWithHostBCutOff(const fs::path& run_dir, std::chrono::seconds down_after,
-                               std::optional<std::chrono::seconds> down_for) {
-  constexpr int64_t kFaultSteps = 40000;
+                               std::optional<std::chrono::seconds> down_for,
+                               std::chrono::system_clock::time_point* down_at = nullptr,
+                               int64_t steps = 40000) {
+  const int64_t kFaultSteps = steps;
   const TestNetwork network;
   config::RunConfig config = SmallToyRun(kSeed, kFaultSteps, "process");
   config.mutable_dds()->set_profile("multihost");
@@ -207,6 +221,7 @@ AcrossHosts RunWithHostBCutOff(const fs::path& run_dir, std::chrono::seconds dow
   const auto fault = [&] {
     std::this_thread::sleep_for(down_after);
     EXPECT_EQ(Shell(link + " down"), 0);
+    if (down_at) *down_at = std::chrono::system_clock::now();
     std::printf("host b's link down\n");
     if (!down_for) return;
     std::this_thread::sleep_for(*down_for);
@@ -229,8 +244,11 @@ AcrossHosts RunWithHostBCutOff(const fs::path& run_dir, std::chrono::seconds dow
   EXPECT_EQ(value(replay, "rejected_batches"), 0);
   EXPECT_EQ(value(learner, "updates"), kFaultSteps - 300);
   EXPECT_EQ(value(learner, "rejected_batches"), 0);
-  std::printf("replay: %.0f duplicate batches and %.0f after a hole refused\n",
-              value(replay, "duplicate_batches"), value(replay, "gap_batches"));
+  std::printf(
+      "replay: %.0f duplicate batches, %.0f after a hole and %.0f beyond a lost actor's credit "
+      "refused, %.0f actors lost\n",
+      value(replay, "duplicate_batches"), value(replay, "gap_batches"),
+      value(replay, "beyond_credit_batches"), value(replay, "actors_lost"));
   return outcome;
 }
 
@@ -240,6 +258,80 @@ TEST_F(MultiHost, ActorHostCutOffForFiveSecondsLosesNothingAndStoresNothingTwice
       RunWithHostBCutOff(dir.path() / "run", seconds(4), std::optional<seconds>(seconds(5)));
   // Host b's actor heard the STOP: it was back in the run.
   EXPECT_TRUE(outcome.completed);
+  // Five seconds is well within the time after which an actor is declared lost.
+  EXPECT_EQ(outcome.stats.at("replay").at("actors_lost"), 0);
+  EXPECT_EQ(outcome.stats.at("replay").at("beyond_credit_batches"), 0);
+}
+
+TEST_F(MultiHost, ActorHostBackAfterItsActorWasDeclaredLostRejoinsAndStoresNothingTwice) {
+  TempDir dir("multihost-link-back");
+  // Long enough a run (about 45 s on the 2-core VM) that actor 1 is back well before its end:
+  // a STOP published while it is cut off never reaches it (it would end 60 s later, taking
+  // the replay for lost).
+  const AcrossHosts outcome =
+      RunWithHostBCutOff(dir.path() / "run", seconds(4), std::optional<seconds>(seconds(14)),
+                         nullptr, /*steps=*/100000);
+  // Declared lost after 10 s, back after 14: it heard the STOP, so it was in the run again,
+  // and the checks above found every step stored once (what it took beyond its cut-back
+  // credit was refused and taken again from where the replay stood).
+  EXPECT_TRUE(outcome.completed);
+  EXPECT_EQ(outcome.stats.at("replay").at("actors_lost"), 1);
+  const std::string log = ReadFile(dir.path() / "run" / "logs" / "actor-1.log");
+  std::printf("actor 1 %s\n", log.find("took back its credit") != std::string::npos
+                                  ? "took steps beyond its cut-back credit and started over"
+                                  : "had reported every step it took: nothing to start over");
+}
+
+// When spdlog stamped the first line of `log` that holds `text` (local time, to the ms).
+std::optional<std::chrono::system_clock::time_point> LoggedAt(const fs::path& log,
+                                                              const std::string& text) {
+  std::istringstream lines(ReadFile(log));
+  for (std::string line; std::getline(lines, line);) {
+    if (line.find(text) == std::string::npos || line.size() < 25 || line[0] != '[') continue;
+    std::tm tm{};
+    int millis = 0;
+    if (std::sscanf(line.c_str(), "[%d-%d-%d %d:%d:%d.%d]", &tm.tm_year, &tm.tm_mon, &tm.tm_mday,
+                    &tm.tm_hour, &tm.tm_min, &tm.tm_sec, &millis) != 7)
+      continue;
+    tm.tm_year -= 1900;
+    tm.tm_mon -= 1;
+    tm.tm_isdst = -1;
+    return std::chrono::system_clock::from_time_t(std::mktime(&tm)) +
+           std::chrono::milliseconds(millis);
+  }
+  return std::nullopt;
+}
+
+TEST_F(MultiHost, ActorHostCutOffForGoodIsDeclaredLostAndTheRunCompletesWithoutIt) {
+  TempDir dir("multihost-link-down");
+  std::chrono::system_clock::time_point down_at;
+  const AcrossHosts outcome =
+      RunWithHostBCutOff(dir.path() / "run", seconds(4), std::nullopt, &down_at);
+  // Declared lost once silent for 10 s (replay_service.h); without that its unused credit
+  // would hold back the end of the budget and the run would never complete.
+  EXPECT_EQ(outcome.stats.at("replay").at("actors_lost"), 1);
+  auto since_down = [&](std::chrono::system_clock::time_point at) {
+    return std::chrono::duration<double>(at - down_at).count();
+  };
+  const std::optional<std::chrono::system_clock::time_point> declared =
+      LoggedAt(dir.path() / "run" / "logs" / "replay.log", "actor/1 silent for 10 s");
+  ASSERT_TRUE(declared) << Tail(dir.path() / "run" / "logs" / "replay.log");
+  // Silent from the cut on, or from its last stats up to a second before it.
+  std::printf("replay: actor 1 declared lost %.1f s after its link went down\n",
+              since_down(*declared));
+  EXPECT_GE(since_down(*declared), 9.0);
+  EXPECT_LE(since_down(*declared), 15.0);
+  // And actor 1, which hears no credit any more, takes the replay for lost and ends with that
+  // reason rather than waiting for good.
+  ASSERT_EQ(outcome.on_b.size(), 1u);
+  const AcrossHosts::Ended& actor = outcome.on_b[0];
+  ASSERT_TRUE(actor.status) << "actor 1 did not end by itself:\n" << Tail(actor.log);
+  EXPECT_NE(*actor.status, 0);
+  const std::string log = ReadFile(actor.log);
+  EXPECT_NE(log.find("no credit from the replay for 60 s"), std::string::npos) << Tail(actor.log);
+  EXPECT_NE(log.find("taken for lost"), std::string::npos) << Tail(actor.log);
+  std::printf("actor 1 ended %.1f s after its link went down\n", since_down(actor.at));
+  EXPECT_LE(since_down(actor.at), 75.0);
 }
 
 }  // namespace

@@ -370,7 +370,7 @@ TEST(RateLimiterTest, ServesAndGrantsOnCollectedStepsWhileTransitionsAreHeldBack
   RateLimiter limiter(Options(/*learning_starts=*/10, /*updates_per_step=*/1.0,
                               /*max_step_lead=*/1, /*total_steps=*/100, /*num_actors=*/1));
   EXPECT_EQ(limiter.actor_credit(0), 11u);
-  limiter.RecordInsert(0, /*steps=*/1);  // one transition left the window ...
+  limiter.RecordInsert(0, /*steps=*/1);            // one transition left the window ...
   limiter.RecordCollected(0, /*actor_steps=*/11);  // ... after 11 steps
   EXPECT_EQ(limiter.inserted_total(), 1u);
   EXPECT_EQ(limiter.collected_total(), 11u);
@@ -418,6 +418,67 @@ TEST(RateLimiterTest, RefusesUnusableOptions) {
   EXPECT_THROW(RateLimiter(Options(0, 1.0, /*max_step_lead=*/0, 10, 1)), std::invalid_argument);
   EXPECT_THROW(RateLimiter(Options(0, 1.0, 1, /*total_steps=*/0, 1)), std::invalid_argument);
   EXPECT_THROW(RateLimiter(Options(0, 1.0, 1, 10, /*num_actors=*/0)), std::invalid_argument);
+}
+
+// Serves every request the collected steps allow; returns how many.
+uint64_t ServeAll(RateLimiter& limiter) {
+  uint64_t served = 0;
+  while (limiter.CanServe(limiter.served() + 1)) {
+    limiter.RecordServe();
+    ++served;
+  }
+  return served;
+}
+
+TEST(RateLimiterTest, AWithdrawnActorsUnusedCreditGoesToTheOthersAndTheBudgetCompletes) {
+  RateLimiter limiter(Options(/*learning_starts=*/10, /*updates_per_step=*/1.0,
+                              /*max_step_lead=*/20, /*total_steps=*/100, /*num_actors=*/2));
+  limiter.RecordInsert(0, 5);
+  limiter.RecordInsert(1, 5);
+  const uint64_t unused_1 = limiter.actor_credit(1) - 5;
+  ASSERT_GT(unused_1, 0u);
+  const uint64_t credit_0 = limiter.actor_credit(0);
+  EXPECT_EQ(limiter.Withdraw(1), unused_1);
+  EXPECT_TRUE(limiter.withdrawn(1));
+  EXPECT_EQ(limiter.actor_credit(1), 5u);
+  EXPECT_EQ(limiter.actor_credit(0), credit_0 + unused_1);
+  EXPECT_EQ(limiter.Withdraw(1), 0u);  // once only
+  // Actor 0 alone takes the whole rest of the budget, and every update is served.
+  for (int round = 0; round < 1000 && !limiter.budget_exhausted(); ++round) {
+    const uint64_t more = limiter.actor_credit(0) - limiter.actor_inserted(0);
+    limiter.RecordInsert(0, more);
+    ServeAll(limiter);
+    EXPECT_EQ(limiter.actor_credit(1), 5u);
+  }
+  const uint64_t more = limiter.actor_credit(0) - limiter.actor_inserted(0);
+  limiter.RecordInsert(0, more);
+  ServeAll(limiter);
+  EXPECT_EQ(limiter.inserted_total(), 100u);
+  EXPECT_EQ(limiter.actor_inserted(0), 95u);
+  EXPECT_EQ(limiter.served(), 90u);
+}
+
+TEST(RateLimiterTest, ARejoinedActorGetsCreditFromTheNextRoomOn) {
+  RateLimiter limiter(Options(/*learning_starts=*/0, /*updates_per_step=*/1.0,
+                              /*max_step_lead=*/4, /*total_steps=*/1000, /*num_actors=*/2));
+  limiter.Withdraw(1);
+  EXPECT_EQ(limiter.actor_credit(1), 0u);
+  limiter.Rejoin(1);
+  EXPECT_FALSE(limiter.withdrawn(1));
+  limiter.RecordInsert(0, limiter.actor_credit(0));
+  ServeAll(limiter);
+  EXPECT_GT(limiter.actor_credit(1), 0u);
+  EXPECT_LE(limiter.granted_total(), limiter.Allowance());
+}
+
+TEST(RateLimiterTest, WithEveryActorWithdrawnTheRoomWaitsForOneToComeBack) {
+  RateLimiter limiter(Options(/*learning_starts=*/0, /*updates_per_step=*/1.0,
+                              /*max_step_lead=*/4, /*total_steps=*/1000, /*num_actors=*/1));
+  limiter.Withdraw(0);
+  EXPECT_EQ(limiter.actor_credit(0), 0u);
+  EXPECT_EQ(limiter.granted_total(), 0u);
+  limiter.Rejoin(0);
+  EXPECT_EQ(limiter.actor_credit(0), limiter.Allowance());  // C_0 == G for one actor again
 }
 
 }  // namespace

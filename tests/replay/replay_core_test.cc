@@ -3,6 +3,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <cmath>
 #include <limits>
 #include <vector>
@@ -226,6 +227,84 @@ TEST(ReplayCoreTest, CreditTellsEachActorWhereTheTableStands) {
   EXPECT_EQ(credit.actor_inserted(), 2u);
   EXPECT_FALSE(credit.budget_exhausted());
   EXPECT_EQ(core.CreditFor(0).actor_inserted(), 0u);
+}
+
+TEST(ReplayCoreTest, ASilentActorIsDeclaredLostOnceAndItsUnusedCreditGoesToTheOther) {
+  ReplayCore core(MakeConfig(/*capacity=*/100, /*learning_starts=*/0, /*updates_per_step=*/1.0,
+                             /*max_step_lead=*/20, /*total_steps=*/100, /*num_actors=*/2));
+  using std::chrono::seconds;
+  const ReplayCore::Clock::time_point start{};
+  // G = 0 + 1 + 20 - 1 = 20, split 10 / 10.
+  ASSERT_EQ(core.Admit(MakeBatch(/*actor=*/0, /*first_step=*/1, /*count=*/5)).admission,
+            Admission::kInserted);
+  ASSERT_EQ(core.Admit(MakeBatch(/*actor=*/1, /*first_step=*/1, /*count=*/3)).admission,
+            Admission::kInserted);
+  core.HeardFrom(0, start);
+  core.HeardFrom(1, start);
+  EXPECT_TRUE(core.DeclareLost(start + seconds(9), seconds(10)).empty());
+  core.HeardFrom(0, start + seconds(9));
+  const std::vector<ReplayCore::LostActor> lost =
+      core.DeclareLost(start + seconds(10), seconds(10));
+  ASSERT_EQ(lost.size(), 1u);
+  EXPECT_EQ(lost[0].actor_id, 1u);
+  EXPECT_EQ(lost[0].credit_returned, 7u);
+  EXPECT_TRUE(core.lost(1));
+  EXPECT_FALSE(core.lost(0));
+  EXPECT_EQ(core.CreditFor(1).max_actor_steps(), 3u) << "cut back to the steps it reported";
+  EXPECT_EQ(core.CreditFor(0).max_actor_steps(), 17u);
+  EXPECT_TRUE(core.DeclareLost(start + seconds(60), seconds(100)).empty()) << "once only";
+  EXPECT_EQ(core.actors_lost(), 1u);
+}
+
+TEST(ReplayCoreTest, AnActorNeverHeardFromIsDeclaredLostOnceItsStartGraceIsOver) {
+  ReplayCore core(MakeConfig(/*capacity=*/100, 0, 1.0, 20, 100, /*num_actors=*/2));
+  using std::chrono::seconds;
+  const ReplayCore::Clock::time_point start{};
+  EXPECT_TRUE(core.DeclareLost(start + seconds(100), seconds(10)).empty()) << "not watched yet";
+  core.StartWatch(start + seconds(100), seconds(60));
+  core.HeardFrom(0, start + seconds(155));
+  EXPECT_TRUE(core.DeclareLost(start + seconds(159), seconds(10)).empty());
+  core.HeardFrom(0, start + seconds(159));
+  const std::vector<ReplayCore::LostActor> lost =
+      core.DeclareLost(start + seconds(160), seconds(10));
+  ASSERT_EQ(lost.size(), 1u);
+  EXPECT_EQ(lost[0].actor_id, 1u);
+  EXPECT_TRUE(lost[0].never_heard);
+  EXPECT_EQ(lost[0].credit_returned, 10u);
+  EXPECT_EQ(core.CreditFor(0).max_actor_steps(), 20u) << "the whole allowance";
+}
+
+TEST(ReplayCoreTest, ALostActorBackIsRefusedBeyondItsCutBackCreditAndAcceptedWithinIt) {
+  ReplayCore core(MakeConfig(/*capacity=*/100, /*learning_starts=*/0, /*updates_per_step=*/1.0,
+                             /*max_step_lead=*/20, /*total_steps=*/100, /*num_actors=*/2));
+  const ReplayCore::Clock::time_point start{};
+  ASSERT_EQ(core.Admit(MakeBatch(0, 1, 5)).admission, Admission::kInserted);
+  ASSERT_EQ(core.Admit(MakeBatch(1, 1, 3)).admission, Admission::kInserted);
+  core.HeardFrom(1, start);
+  ASSERT_EQ(core.DeclareLost(start + std::chrono::seconds(10), std::chrono::seconds(10)).size(),
+            1u);
+  // Steps 4..8 were taken within the old credit of 10 and sent while the link was down.
+  EXPECT_TRUE(core.HeardFrom(1, start + std::chrono::seconds(30))) << "it was lost";
+  EXPECT_FALSE(core.lost(1));
+  msg::TransitionBatch late = MakeBatch(1, 4, 5);
+  late.set_sent_before(3);
+  const AdmitResult refused = core.Admit(late);
+  EXPECT_EQ(refused.admission, Admission::kRejected);
+  EXPECT_THAT(refused.reason, HasSubstr("declared lost"));
+  EXPECT_EQ(core.counters().beyond_credit_batches, 1u);
+  EXPECT_EQ(core.counters().rejected_batches, 0u);
+  EXPECT_EQ(core.limiter().actor_inserted(1), 3u);
+  EXPECT_EQ(core.limiter().collected_total(), 8u) << "nothing of it counted";
+  // It takes part again: the next room (one served request) goes to it, the least credited.
+  ASSERT_EQ(core.AddRequest(Request(1)), std::nullopt);
+  msg::SampleBatch served;
+  ASSERT_TRUE(core.ServeNext(&served));
+  EXPECT_EQ(core.CreditFor(1).max_actor_steps(), 4u);
+  // Started over from its 3 stored transitions, its next step is within that credit.
+  msg::TransitionBatch again = MakeBatch(1, 4, 1);
+  again.set_sent_before(3);
+  EXPECT_EQ(core.Admit(again).admission, Admission::kInserted);
+  EXPECT_EQ(core.limiter().actor_inserted(1), 4u);
 }
 
 // One actor and one learner following the protocol in lockstep against the core; returns

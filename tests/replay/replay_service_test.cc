@@ -10,6 +10,9 @@
 #include <cmath>
 #include <filesystem>
 #include <limits>
+#include <optional>
+#include <stdexcept>
+#include <string>
 #include <thread>
 
 #include "replay/snapshot.h"
@@ -37,7 +40,13 @@ class RunningReplay {
         participant_(test_data::Options(config.run_id(), "replay")),
         context_{config_, participant_, run_dir, stop_},
         service_(context_, options),
-        thread_([this] { service_.Run(); }) {}
+        thread_([this] {
+          try {
+            service_.Run();
+          } catch (const std::runtime_error& error) {
+            error_ = error.what();
+          }
+        }) {}
   ~RunningReplay() { Stop(); }
 
   // Sets ctx.stop and waits for Run to return.
@@ -47,6 +56,8 @@ class RunningReplay {
   }
   // Waits for Run to return by itself (after a Control STOP).
   void Join() { thread_.join(); }
+  // What Run threw (after Join).
+  const std::string& error() const { return error_; }
 
  private:
   config::RunConfig config_;
@@ -54,6 +65,7 @@ class RunningReplay {
   std::atomic<bool> stop_{false};
   RoleContext context_;
   ReplayService service_;
+  std::string error_;
   std::thread thread_;
 };
 
@@ -203,6 +215,64 @@ TEST_F(ReplayServiceTest, SnapshotsOnRequestAndWhenTheHostStopsIt) {
   ASSERT_EQ(snapshots.size(), 2u);
   EXPECT_EQ(LoadSnapshot(snapshots[1], config).limiter().inserted_total(), 4u);
   EXPECT_EQ(LoadSnapshot(snapshots[0], config).limiter().inserted_total(), 6u);
+}
+
+// A replay that takes the learner for lost after `after`.
+ReplayServiceOptions LearnerLostAfter(std::chrono::milliseconds after) {
+  ReplayServiceOptions options;
+  options.learner_lost_after = after;
+  return options;
+}
+
+TEST_F(ReplayServiceTest, ALearnerSilentForTheLostTimeStopsTheRunWithAMessageNamingIt) {
+  config::RunConfig config = MakeConfig(/*capacity=*/100, /*learning_starts=*/2);
+  config.set_total_steps(12);
+  config.set_run_id(test_data::UniqueRunId("learner-lost"));
+  RunningReplay replay(config, run_dir_, LearnerLostAfter(seconds(1)));
+  FakeLearner learner(config.run_id());
+  wire::Participant actor(test_data::Options(config.run_id(), "actor/0"));
+  wire::Subscriber<msg::Control> control(actor, wire::kControlTopic);
+  ASSERT_TRUE(learner.WaitForReplay(seconds(10)));
+  ASSERT_TRUE(wire::WaitForMatched(control, 1, seconds(10)));
+  learner.Request(1, /*batch_size=*/4);  // heard from once, then never again
+  const auto requested = test_data::Clock::now();
+  std::optional<wire::Received<msg::Control>> stop;
+  while (!stop && test_data::Clock::now() - requested < seconds(10)) {
+    stop = control.Take(milliseconds(50));
+    if (stop && stop->message.command() != msg::Control::COMMAND_STOP) stop.reset();
+  }
+  ASSERT_TRUE(stop) << "no STOP from the replay";
+  const double after_s = std::chrono::duration<double>(test_data::Clock::now() - requested).count();
+  EXPECT_GE(after_s, 1.0);
+  EXPECT_LT(after_s, 5.0);
+  EXPECT_EQ(stop->sender, "replay");
+  EXPECT_NE(stop->message.reason().find("the learner was silent for 1 s"), std::string::npos)
+      << stop->message.reason();
+  EXPECT_NE(stop->message.reason().find("0 of 10 updates served"), std::string::npos)
+      << stop->message.reason();
+  replay.Join();
+  EXPECT_NE(replay.error().find("taken for lost"), std::string::npos) << replay.error();
+}
+
+TEST_F(ReplayServiceTest, ALearnerDoneWithEveryUpdateIsNotTakenForLost) {
+  config::RunConfig config = MakeConfig(/*capacity=*/100, /*learning_starts=*/0);
+  config.set_total_steps(2);
+  config.mutable_replay()->set_max_step_lead(4);
+  config.set_run_id(test_data::UniqueRunId("learner-done"));
+  RunningReplay replay(config, run_dir_, LearnerLostAfter(milliseconds(500)));
+  FakeActor actor(config.run_id(), /*actor_id=*/0);
+  FakeLearner learner(config.run_id());
+  ASSERT_TRUE(actor.WaitForReplay(seconds(10)));
+  ASSERT_TRUE(learner.WaitForReplay(seconds(10)));
+  actor.Send(MakeBatch(/*actor=*/0, /*first_step=*/1, /*count=*/2));
+  learner.Request(1, 1);
+  learner.Request(2, 1);
+  ASSERT_TRUE(learner.Take(seconds(5)));
+  ASSERT_TRUE(learner.Take(seconds(5)));
+  // The learner is done with the replay; its silence now is no loss.
+  std::this_thread::sleep_for(seconds(2));
+  replay.Stop();
+  EXPECT_EQ(replay.error(), "") << "Run threw";
 }
 
 }  // namespace
