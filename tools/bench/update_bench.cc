@@ -12,7 +12,7 @@
 // (of wall-clock updates/s for rows with more than one thread).
 //
 // The floor: the multiply-accumulates of one update's dense layers (UpdateMacs) at the rate
-// this machine's Eigen GEMM reaches at the same layer shapes on one thread, i.e. the
+// the Eigen backend's products reach at the same layer shapes on one thread, i.e. the
 // updates/s an implementation that did nothing but those products would reach. eigen/floor
 // is the Eigen backend's updates/cpu-s against it.
 
@@ -31,6 +31,7 @@
 #include "common/seeding.h"
 #include "learner/backend.h"
 #include "learner/blas_info.h"
+#include "learner/eigen/gemm.h"
 
 namespace unthrottle::learner {
 namespace {
@@ -121,24 +122,32 @@ double ThreadCpuSeconds() { return CpuSeconds(CLOCK_THREAD_CPUTIME_ID); }
 // A backend on several threads: the whole process's CPU time (this benchmark runs nothing else).
 double ProcessCpuSeconds() { return CpuSeconds(CLOCK_PROCESS_CPUTIME_ID); }
 
-// Multiply-accumulates per second of Eigen's float GEMM on one thread at the update's layer
-// shapes: (out x in) weights times (in x batch) activations, as the Eigen backend multiplies.
-// Per CPU-second of the calling thread, like the backends' updates/cpu-s.
+// Multiply-accumulates per second of the Eigen backend's products (learner/eigen/gemm.h: its
+// 64-row kernel at the toy width, Eigen's gebp otherwise) on one thread at the update's layer
+// shapes: row-major (out x in) weights times column-major (in x batch) activations, as the
+// backend multiplies. Per CPU-second of the calling thread, like the backends' updates/cpu-s.
 double GemmMacsPerSecond(const Size& size, double seconds) {
+  using RowMajor = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
   std::vector<std::pair<int, int>> layers = Layers(size, true);
   for (const auto& layer : Layers(size, false)) layers.push_back(layer);
-  std::vector<Eigen::MatrixXf> weights, inputs, outputs;
+  std::vector<RowMajor> weights;
+  std::vector<Eigen::MatrixXf> inputs, outputs;
+  Eigen::Index largest = 0;
   for (const auto& [in, out] : layers) {
-    weights.push_back(Eigen::MatrixXf::Random(out, in));
+    weights.push_back(RowMajor::Random(out, in));
     inputs.push_back(Eigen::MatrixXf::Random(in, size.batch));
     outputs.push_back(Eigen::MatrixXf::Zero(out, size.batch));
+    largest = std::max<Eigen::Index>(largest, std::max(in, out) * std::max(in, size.batch));
   }
+  eigen::GemmWorkspace workspace;
+  workspace.Reserve(largest);
   const double macs_per_round = size.batch * Macs(layers);
   const double start = ThreadCpuSeconds();
   int rounds = 0;
   double elapsed = 0;
   while (elapsed < seconds) {
-    for (size_t i = 0; i < layers.size(); ++i) outputs[i].noalias() = weights[i] * inputs[i];
+    for (size_t i = 0; i < layers.size(); ++i)
+      eigen::Gemm(weights[i], inputs[i], outputs[i], /*accumulate=*/false, workspace);
     ++rounds;
     elapsed = ThreadCpuSeconds() - start;
   }
@@ -283,8 +292,8 @@ int main(int argc, char** argv) {
   std::printf("backend: %s, %.1f s per case, %d cores\n%s\n\n", backend.c_str(), seconds,
               unthrottle::MachineCores(), FormatBlasInfo(DescribeBlas()).c_str());
   std::printf(
-      "floor: one update's dense-layer multiply-accumulates at this machine's Eigen GEMM "
-      "rate, one thread\n%-8s %-9s %12s %12s %12s\n",
+      "floor: one update's dense-layer multiply-accumulates at the rate of the eigen backend's "
+      "products (learner/eigen/gemm.h), one thread\n%-8s %-9s %12s %12s %12s\n",
       "size", "arm", "MMAC/update", "GEMM GMAC/s", "updates/s");
   for (const auto& line : floors) std::printf("%s\n", line.c_str());
   std::printf("\n");
