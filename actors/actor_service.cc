@@ -7,6 +7,7 @@
 #include <utility>
 
 #include "actors/actor_state_file.h"
+#include "actors/saved_state.h"
 #include "common/role_name.h"
 #include "common/seconds.h"
 #include "proto/unthrottle/stats_keys.h"
@@ -53,18 +54,8 @@ ActorService::ActorService(const RoleContext& context, uint32_t actor_id,
         "actor id " + std::to_string(actor_id) +
         " is outside actor.num_actors = " + std::to_string(context.config.actor().num_actors()));
   }
-  const config::ActorConfig& actor = context.config.actor();
-  const int64_t held_back =
-      static_cast<int64_t>(actor.blame_history()) * actor.envs_per_actor() * actor.num_actors();
-  const RunProtocol& protocol = core_.protocol();
-  if (collector_.spec().has_failures && protocol.total_updates() > 0 &&
-      held_back > protocol.learning_starts()) {
-    throw std::invalid_argument(
-        "replay.learning_starts " + std::to_string(protocol.learning_starts()) + " is below the " +
-        std::to_string(held_back) + " transitions that " + collector_.spec().name +
-        "'s blame windows may hold back (actor.blame_history x envs_per_actor x num_actors): "
-        "the first update would find nothing to sample");
-  }
+  if (std::optional<std::string> problem = HeldBackProblem(context.config, collector_.spec()))
+    throw std::invalid_argument(*problem);
   blamed_.assign(collector_.spec().act_dim, 0);
   if (!options_.restore) return;
   const std::filesystem::path path = ActorStatePath(context.run_dir, actor_id);
@@ -78,16 +69,9 @@ ActorService::ActorService(const RoleContext& context, uint32_t actor_id,
                  path.string());
     return;
   }
-  const EnvSpec& spec = collector_.spec();
-  std::string misfit;
-  if (saved_->run_id() != context.config.run_id()) misfit = "run " + saved_->run_id();
-  if (saved_->actor_id() != actor_id) misfit = "actor " + std::to_string(saved_->actor_id());
-  if (saved_->env_name() != spec.name || saved_->obs_dim() != static_cast<uint32_t>(spec.obs_dim) ||
-      saved_->act_dim() != static_cast<uint32_t>(spec.act_dim) ||
-      saved_->envs_size() != collector_.num_envs())
-    misfit = "environment " + saved_->env_name() + " x " + std::to_string(saved_->envs_size());
-  if (!misfit.empty()) {
-    spdlog::error("{}: ignoring the saved state {}: it is of {}", name_, path.string(), misfit);
+  if (const std::optional<std::string> misfit = SavedStateMisfit(
+          *saved_, context.config.run_id(), actor_id, collector_.spec(), collector_.num_envs())) {
+    spdlog::error("{}: ignoring the saved state {}: it is of {}", name_, path.string(), *misfit);
     saved_.reset();
     return;
   }
@@ -149,18 +133,10 @@ void ActorService::Reconcile(const msg::Credit& credit) {
   if (saved_) {
     const state::ActorState saved = std::move(*saved_);
     saved_.reset();
-    ResendLog saved_log(ActorCore::kResendLogBytes);
-    saved_log.Reset(saved.unacknowledged().empty() ? saved.sent()
-                                                   : saved.unacknowledged(0).sent_after() -
-                                                         saved.unacknowledged(0).batch().count());
-    for (const state::SentBatch& sent : saved.unacknowledged())
-      saved_log.Add(sent.batch(), sent.sent_after());
-    std::optional<std::vector<msg::TransitionBatch>> missing;
-    if (saved_log.sent() == saved.sent()) missing = saved_log.After(have);
-    if (missing) {
+    if (std::optional<Resumption> resumption = PlanResume(saved, have)) {
       try {
         const int fresh = collector_.RestoreState(CollectorStateFromProto(saved));
-        core_.Adopt(saved.sent(), collector_.steps(), std::move(saved_log));
+        core_.Adopt(saved.sent(), collector_.steps(), std::move(resumption->log));
         episodes_ended_ = saved.episodes();
         spdlog::info(
             "{}: resumed from its saved state ({}): {} steps, {} of them sent again, {} "
@@ -169,7 +145,7 @@ void ActorService::Reconcile(const msg::Credit& credit) {
             saved.cut_update() > 0 ? "cut after update " + std::to_string(saved.cut_update())
                                    : std::string("saved when stopped"),
             saved.steps(), saved.sent() - have, fresh);
-        Resend(*missing);
+        Resend(resumption->missing);
         return;
       } catch (const std::invalid_argument& error) {
         spdlog::error("{}: the saved state does not load: {}", name_, error.what());
@@ -316,21 +292,14 @@ bool ActorService::AwaitReplayReader() {
   return true;
 }
 
-void ActorService::BeginWait(Wait wait) {
-  if (waiting_ == wait) return;
-  EndWait();
+void ActorService::BeginWait(WaitTally::Wait wait) {
+  if (waits_.waiting() == wait) return;
+  waits_.End(Clock::now());
   Flush();
-  waiting_ = wait;
-  wait_started_ = Clock::now();
-  (wait == Wait::kCredit ? credit_waits_ : weights_waits_) += 1;
+  waits_.Begin(wait, Clock::now());
 }
 
-void ActorService::EndWait() {
-  if (waiting_ == Wait::kNone) return;
-  (waiting_ == Wait::kCredit ? credit_wait_s_ : weights_wait_s_) +=
-      Seconds(Clock::now() - wait_started_);
-  waiting_ = Wait::kNone;
-}
+void ActorService::EndWait() { waits_.End(Clock::now()); }
 
 void ActorService::Run() {
   if (!AwaitFirstWeights() || !AwaitReplayReader()) {
@@ -367,12 +336,12 @@ void ActorService::Run() {
         if (auto credit = credit_.Take(kPollInterval)) HandleCredit(credit->message);
         continue;
       case ActorCore::Next::kWaitForCredit:
-        BeginWait(Wait::kCredit);
+        BeginWait(WaitTally::Wait::kCredit);
         ResendIfStuck();
         if (auto credit = credit_.Take(kPollInterval)) HandleCredit(credit->message);
         continue;
       case ActorCore::Next::kWaitForWeights:
-        BeginWait(Wait::kWeights);
+        BeginWait(WaitTally::Wait::kWeights);
         ResendIfStuck();
         if (auto weights = weights_.Take(kPollInterval)) HandleWeights(std::move(*weights));
         continue;
@@ -433,27 +402,11 @@ void ActorService::Suspend(const char* why) {
 }
 
 void ActorService::SaveState() {
-  const EnvSpec& spec = collector_.spec();
-  state::ActorState saved;
-  saved.set_format_version(kActorStateFormat);
-  saved.set_run_id(context_.config.run_id());
-  saved.set_actor_id(actor_id_);
-  saved.set_env_name(spec.name);
-  saved.set_obs_dim(static_cast<uint32_t>(spec.obs_dim));
-  saved.set_act_dim(static_cast<uint32_t>(spec.act_dim));
-  saved.set_cut_update(core_.cut().value_or(0));
-  saved.set_sent(core_.sent());
-  saved.set_episodes(episodes_ended_);
   const std::filesystem::path path = ActorStatePath(context_.run_dir, actor_id_);
   try {
-    CollectorStateToProto(collector_.SaveState(), &saved);
-    if (policy_weights_) *saved.mutable_policy() = *policy_weights_;
-    for (auto& [sent_after, batch] : core_.log().Unacknowledged()) {
-      state::SentBatch* kept = saved.add_unacknowledged();
-      kept->set_sent_after(sent_after);
-      *kept->mutable_batch() = std::move(batch);
-    }
-    WriteActorState(saved, path);
+    WriteActorState(MakeSavedState(context_.config.run_id(), actor_id_, collector_.spec(), core_,
+                                   collector_.SaveState(), episodes_ended_, policy_weights_),
+                    path);
     spdlog::info("{}: state saved to {}", name_, path.string());
   } catch (const std::exception& error) {
     spdlog::error("{}: state not saved: {}", name_, error.what());
@@ -479,8 +432,6 @@ void ActorService::Finish() {
 void ActorService::PublishStats(Clock::time_point now) {
   const double interval = Seconds(now - last_stats_);
   const uint64_t steps = collector_.steps();
-  // A wait still in progress counts up to now.
-  const double waiting = waiting_ == Wait::kNone ? 0.0 : Seconds(now - wait_started_);
   msg::Stats stats;
   stats.set_role(name_);
   stats.set_wall_time_s(Seconds(now - started_));
@@ -494,10 +445,10 @@ void ActorService::PublishStats(Clock::time_point now) {
   for (size_t d = 0; d < blamed_.size(); ++d)
     values["blamed/" + std::to_string(d)] = static_cast<double>(blamed_[d]);
   values[stats::kEpisodes] = static_cast<double>(episodes_ended_);
-  values["credit_waits"] = static_cast<double>(credit_waits_);
-  values["credit_wait_s"] = credit_wait_s_ + (waiting_ == Wait::kCredit ? waiting : 0.0);
-  values["weights_waits"] = static_cast<double>(weights_waits_);
-  values["weights_wait_s"] = weights_wait_s_ + (waiting_ == Wait::kWeights ? waiting : 0.0);
+  values["credit_waits"] = static_cast<double>(waits_.count(WaitTally::Wait::kCredit));
+  values["credit_wait_s"] = waits_.seconds(WaitTally::Wait::kCredit, now);
+  values["weights_waits"] = static_cast<double>(waits_.count(WaitTally::Wait::kWeights));
+  values["weights_wait_s"] = waits_.seconds(WaitTally::Wait::kWeights, now);
   if (policy_) values[stats::kPolicyVersion] = static_cast<double>(policy_->version());
   if (const std::optional<msg::Credit>& credit = core_.credit()) {
     values["max_actor_steps"] = static_cast<double>(credit->max_actor_steps());

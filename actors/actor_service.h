@@ -86,6 +86,7 @@
 #include "actors/actor_state.pb.h"
 #include "actors/collector.h"
 #include "actors/policy/eigen_policy.h"
+#include "actors/wait_tally.h"
 #include "common/interval_tally.h"
 #include "common/role_context.h"
 #include "proto/wire/pubsub.h"
@@ -120,7 +121,6 @@ class ActorService {
 
  private:
   using Clock = std::chrono::steady_clock;
-  enum class Wait { kNone, kCredit, kWeights };
 
   bool Stopped() const;
   // Takes everything that arrived, without blocking.
@@ -152,7 +152,7 @@ class ActorService {
   bool AwaitReplayReader();
 
   // Marks the start of a wait (flushing first) or its end, for the stats.
-  void BeginWait(Wait wait);
+  void BeginWait(WaitTally::Wait wait);
   void EndWait();
   void StepEnvironments();
   // Sends the pending transitions with the report of the steps taken; nothing when there is
@@ -192,15 +192,10 @@ class ActorService {
   Clock::time_point last_stats_;
   uint64_t steps_at_last_stats_ = 0;
   uint64_t episodes_ended_ = 0;
-  Wait waiting_ = Wait::kNone;
-  Clock::time_point wait_started_;
-  uint64_t credit_waits_ = 0;
-  uint64_t weights_waits_ = 0;
+  WaitTally waits_;
   uint64_t weights_rejected_ = 0;  // weights messages that failed the policy's checks
-  double credit_wait_s_ = 0;
-  double weights_wait_s_ = 0;
-  bool finished_ = false;  // the budget is used (until more credit comes)
-  uint64_t resends_ = 0;   // times ResendIfStuck sent transitions again
+  bool finished_ = false;          // the budget is used (until more credit comes)
+  uint64_t resends_ = 0;           // times ResendIfStuck sent transitions again
   IntervalTally resend_log_;
 };
 

@@ -35,6 +35,11 @@ add_executable(actor_core_report_test actor_core_report_test.cc)
 target_link_libraries(actor_core_report_test PRIVATE unthrottle_actors GTest::gtest_main)
 gtest_discover_tests(actor_core_report_test)
 
+# The saved state's fit, resume plan and making, and the wait tally (without the wire).
+add_executable(saved_state_test saved_state_test.cc wait_tally_test.cc)
+target_link_libraries(saved_state_test PRIVATE unthrottle_actors GTest::gtest_main)
+gtest_discover_tests(saved_state_test)
+
 add_executable(actor_service_test actor_service_test.cc)
 target_link_libraries(actor_service_test PRIVATE unthrottle_actors GTest::gtest_main)
 gtest_discover_tests(actor_service_test)
