@@ -44,8 +44,10 @@ find_package(CLI11 REQUIRED)
 find_package(Torch REQUIRED)
 find_package(GTest REQUIRED)
 
-# Where every executable lands, so the launcher finds the role binaries beside itself.
+# Where every executable and shared library lands, so the launcher finds the role binaries
+# beside itself and the learner its LibTorch backend module.
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+set(CMAKE_LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 
 include_directories(${CMAKE_SOURCE_DIR})
 

@@ -26,5 +26,6 @@ target_link_libraries(unthrottle_deploy PUBLIC
   unthrottle_tensorboard)
 target_compile_definitions(unthrottle_deploy PRIVATE UNTHROTTLE_VERSION="${PROJECT_VERSION}")
 add_dependencies(unthrottle_deploy unthrottle_git_commit)
-target_include_directories(unthrottle_deploy PRIVATE ${CMAKE_CURRENT_BINARY_DIR})
+# run_folder.cc names the LibTorch version built against (a header; nothing is linked).
+target_include_directories(unthrottle_deploy PRIVATE ${CMAKE_CURRENT_BINARY_DIR} ${TORCH_INCLUDE_DIRS})
 target_compile_options(unthrottle_deploy PRIVATE ${UNTHROTTLE_THREAD_SAFETY})

@@ -50,7 +50,8 @@ class LearnerBackend {
 };
 
 // The backend named by sac.backend, initialised from DeriveSeed(run_seed, kLearnerInit).
-// Throws std::invalid_argument naming a bad field or an unavailable backend.
+// Throws std::invalid_argument naming a bad field or an unknown backend, std::runtime_error
+// naming where it looked when the LibTorch backend's module cannot be loaded.
 std::unique_ptr<LearnerBackend> MakeLearnerBackend(int obs_dim, int act_dim,
                                                    const config::SacConfig& sac, uint64_t run_seed);
 

@@ -22,7 +22,9 @@ add_custom_command(
           ${UNTHROTTLE_PROTOS}
   DEPENDS ${UNTHROTTLE_PROTOS} protobuf::protoc
   COMMENT "Generating protobuf messages")
-add_library(unthrottle_messages STATIC ${PROTO_SRCS})
+# Shared, so that the LibTorch backend module (learner/CMakeLists.txt) and the binary that
+# loads it register these descriptors once, in one protobuf pool.
+add_library(unthrottle_messages SHARED ${PROTO_SRCS})
 target_include_directories(unthrottle_messages PUBLIC ${PROTO_OUT})
 target_link_libraries(unthrottle_messages PUBLIC protobuf::libprotobuf)
 target_compile_options(unthrottle_messages PRIVATE -w)

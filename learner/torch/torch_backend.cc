@@ -247,3 +247,8 @@ std::unique_ptr<LearnerBackend> MakeTorchBackend(const SacParams& params, uint64
 }
 
 }  // namespace unthrottle::learner
+
+extern "C" unthrottle::learner::LearnerBackend* unthrottle_make_torch_backend(
+    const unthrottle::learner::SacParams& params, uint64_t run_seed) {
+  return unthrottle::learner::MakeTorchBackend(params, run_seed).release();
+}

@@ -7,14 +7,15 @@ add_executable(unthrottle_learner_tests
   checkpoint_test.cc
   diagnostics_test.cc
   sac_step_reference_test.cc)
-target_link_libraries(unthrottle_learner_tests PRIVATE unthrottle_learner GTest::gtest_main)
+target_link_libraries(unthrottle_learner_tests PRIVATE unthrottle_learner
+  unthrottle_torch_backend_objects GTest::gtest_main)
 gtest_discover_tests(unthrottle_learner_tests DISCOVERY_TIMEOUT 60)
 
 # Needs the actors' Eigen policy (actors/policy/eigen_policy.cc).
 if(TARGET unthrottle_actors)
   add_executable(unthrottle_learner_parity_tests policy_export_parity_test.cc)
   target_link_libraries(unthrottle_learner_parity_tests PRIVATE
-    unthrottle_learner unthrottle_actors GTest::gtest_main)
+    unthrottle_learner unthrottle_torch_backend_objects unthrottle_actors GTest::gtest_main)
   gtest_discover_tests(unthrottle_learner_parity_tests DISCOVERY_TIMEOUT 60)
 endif()
 
@@ -29,3 +30,8 @@ target_link_libraries(unthrottle_learner_service_tests PRIVATE unthrottle_learne
 gtest_discover_tests(unthrottle_learner_service_tests DISCOVERY_TIMEOUT 60)
 
 include(${CMAKE_CURRENT_SOURCE_DIR}/eigen_tests.cmake)
+
+# Loading the LibTorch backend's module; links no LibTorch itself.
+add_executable(unthrottle_learner_module_tests backend_module_test.cc)
+target_link_libraries(unthrottle_learner_module_tests PRIVATE unthrottle_learner GTest::gtest_main)
+gtest_discover_tests(unthrottle_learner_module_tests)
