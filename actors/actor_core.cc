@@ -7,6 +7,9 @@ namespace unthrottle::actors {
 
 ActorCore::ActorCore(const config::RunConfig& config, uint32_t actor_id, int obs_dim, int act_dim)
     : protocol_(config),
+      flush_transitions_(static_cast<uint32_t>(config.actor().flush_transitions())),
+      flush_after_(std::chrono::duration_cast<Clock::duration>(
+          std::chrono::duration<double, std::milli>(config.actor().flush_ms()))),
       actor_id_(actor_id),
       obs_dim_(static_cast<uint32_t>(obs_dim)),
       act_dim_(static_cast<uint32_t>(act_dim)) {}
@@ -58,6 +61,11 @@ ActorCore::StepPlan ActorCore::PlanStep(uint64_t steps, int num_envs) const {
   const int64_t warm_up_left = protocol_.learning_starts() - EstimatedGlobalCollected(steps);
   plan.uniform = static_cast<int>(std::clamp<int64_t>(warm_up_left, 0, plan.count));
   return plan;
+}
+
+bool ActorCore::FlushDue(uint64_t steps_before, uint32_t pending, Clock::time_point now) {
+  if (reported_ == steps_before) unreported_since_ = now;
+  return pending >= flush_transitions_ || now - unreported_since_ >= flush_after_;
 }
 
 std::optional<msg::TransitionBatch> ActorCore::Seal(msg::TransitionBatch pending, uint64_t steps) {

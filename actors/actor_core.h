@@ -92,6 +92,13 @@ class ActorCore {
   // For a kStep decision, with `num_envs` environments.
   StepPlan PlanStep(uint64_t steps, int num_envs) const;
 
+  // Rule 7 of actor_service.h for a step just taken at `now`, with `steps_before` steps taken
+  // before it: whether the pending batch of `pending` transitions goes out now because it
+  // holds actor.flush_transitions or its oldest unreported step waited actor.flush_ms (an
+  // episode's end sends it anyway). Call it after every step: it notes when the first
+  // unreported step was taken.
+  bool FlushDue(uint64_t steps_before, uint32_t pending, Clock::time_point now);
+
   // The batch to send with the steps taken so far (`pending`'s transitions and header
   // filled in), or nullopt when there is neither a transition nor an unreported step.
   // Counts it as sent and keeps it in the resend log.
@@ -133,6 +140,8 @@ class ActorCore {
 
  private:
   const RunProtocol protocol_;
+  const uint32_t flush_transitions_;   // actor.flush_transitions
+  const Clock::duration flush_after_;  // actor.flush_ms
   const uint32_t actor_id_;
   const uint32_t obs_dim_;
   const uint32_t act_dim_;
@@ -145,6 +154,7 @@ class ActorCore {
   uint64_t reported_ = 0;
   Clock::time_point inserted_changed_;  // when the credit's actor_inserted last changed
   Clock::time_point credit_at_;         // when the latest credit came
+  Clock::time_point unreported_since_;  // when the oldest step not reported yet was taken
   Clock::time_point last_resend_;
   uint64_t resent_ = 0;        // transitions sent again
   uint64_t started_over_ = 0;  // times it continued from the replay with fresh episodes

@@ -35,9 +35,6 @@ ActorService::ActorService(const RoleContext& context, uint32_t actor_id,
       actor_id_(actor_id),
       options_(options),
       name_(RoleName::Actor(actor_id).str()),
-      flush_transitions_(static_cast<uint32_t>(context.config.actor().flush_transitions())),
-      flush_after_(std::chrono::duration_cast<Clock::duration>(
-          std::chrono::duration<double, std::milli>(context.config.actor().flush_ms()))),
       collector_(context.config, actor_id),
       core_(context.config, actor_id, collector_.spec().obs_dim, collector_.spec().act_dim),
       transitions_(context.participant, wire::kTransitionsTopic),
@@ -362,15 +359,14 @@ void ActorService::Run() {
 
 void ActorService::StepEnvironments() {
   const ActorCore::StepPlan plan = core_.PlanStep(collector_.steps(), collector_.num_envs());
-  const bool all_reported = core_.reported() == collector_.steps();
+  const uint64_t steps_before = collector_.steps();
   collector_.Step(*policy_, plan.count, plan.uniform, pending_, ended_);
-  const Clock::time_point now = Clock::now();
-  if (all_reported) pending_since_ = now;
+  const bool due = core_.FlushDue(steps_before, pending_.count(), Clock::now());
   if (!ended_.empty()) {
     Flush();
     for (const msg::EpisodeSummary& summary : ended_) episodes_.Publish(summary);
     episodes_ended_ += ended_.size();
-  } else if (pending_.count() >= flush_transitions_ || now - pending_since_ >= flush_after_) {
+  } else if (due) {
     Flush();
   }
 }

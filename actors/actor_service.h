@@ -165,9 +165,6 @@ class ActorService {
   const uint32_t actor_id_;
   const ActorServiceOptions options_;
   const std::string name_;  // "actor/<id>"
-  // Flush triggers (config).
-  const uint32_t flush_transitions_;
-  const Clock::duration flush_after_;
 
   Collector collector_;
   ActorCore core_;  // after collector_: it takes the environment's spaces
@@ -183,7 +180,6 @@ class ActorService {
   std::optional<state::ActorState> saved_;            // restoring: applied at the first credit
 
   msg::TransitionBatch pending_;
-  Clock::time_point pending_since_;
   std::vector<uint64_t> blamed_;  // per action dimension: transitions sent with blame 1
   std::vector<msg::EpisodeSummary> ended_;
 

@@ -100,6 +100,24 @@ TEST(ActorCoreTest, CreditSilenceCountsFromTheLatestCredit) {
   EXPECT_EQ(*core.CreditSilence(start + seconds(65)), seconds(60));
 }
 
+TEST(ActorCoreTest, ABatchIsDueWhenFullOrWhenItsOldestUnreportedStepWaitedTheFlushTime) {
+  config::RunConfig config = MakeConfig();
+  config.mutable_actor()->set_flush_transitions(3);
+  config.mutable_actor()->set_flush_ms(100);
+  ActorCore core(config, 0, kObs, kAct);
+  const Clock::time_point start{};
+  using std::chrono::milliseconds;
+  EXPECT_FALSE(core.FlushDue(/*steps_before=*/0, /*pending=*/1, start));
+  EXPECT_FALSE(core.FlushDue(1, 2, start + milliseconds(99))) << "the first step's age counts";
+  EXPECT_TRUE(core.FlushDue(2, 2, start + milliseconds(100)));
+  EXPECT_TRUE(core.FlushDue(2, 3, start + milliseconds(1))) << "full";
+  ASSERT_TRUE(core.Seal(Transitions(3), /*steps=*/3));
+  // Everything reported: the next step starts a new age.
+  EXPECT_FALSE(core.FlushDue(3, 1, start + milliseconds(150)));
+  EXPECT_FALSE(core.FlushDue(4, 2, start + milliseconds(249)));
+  EXPECT_TRUE(core.FlushDue(5, 2, start + milliseconds(250)));
+}
+
 TEST(ActorCoreTest, SealedBatchesCarryTheStepsAndContinueTheStream) {
   ActorCore core(MakeConfig(), /*actor_id=*/3, kObs, kAct);
   EXPECT_FALSE(core.Seal(msg::TransitionBatch(), /*steps=*/0)) << "nothing to say";
