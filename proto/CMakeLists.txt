@@ -37,6 +37,7 @@ idlc_generate(TARGET unthrottle_envelope_idl FILES ${CMAKE_CURRENT_SOURCE_DIR}/e
 add_library(unthrottle_wire STATIC
   wire/domain_config.cc
   wire/envelope_cdr.cc
+  wire/hop_times.cc
   wire/participant.cc
   wire/qos.cc
   wire/raw_endpoint.cc

@@ -28,11 +28,17 @@ class Publisher {
  public:
   Publisher(Participant& participant, const TopicSpec& topic) : writer_(participant, topic) {}
   // Sends at once. See RawWriter::Write for blocking and errors.
-  void Publish(const Msg& message) { writer_.Write(MessageTypeIdOf<Msg>(), Serialise(message)); }
+  void Publish(const Msg& message) {
+    const auto started = std::chrono::steady_clock::now();
+    const std::string_view bytes = Serialise(message);
+    writer_.Write(MessageTypeIdOf<Msg>(), bytes, std::chrono::steady_clock::now() - started);
+  }
   // May wait to share a datagram with the next ones until Flush() or the next Publish(); see
   // RawWriter::WriteBatched. For bursts of small messages (credits to every actor).
   void PublishBatched(const Msg& message) {
-    writer_.WriteBatched(MessageTypeIdOf<Msg>(), Serialise(message));
+    const auto started = std::chrono::steady_clock::now();
+    const std::string_view bytes = Serialise(message);
+    writer_.WriteBatched(MessageTypeIdOf<Msg>(), bytes, std::chrono::steady_clock::now() - started);
   }
   void Flush() { writer_.Flush(); }
   uint64_t published() const { return writer_.written(); }

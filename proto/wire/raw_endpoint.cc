@@ -49,7 +49,7 @@ dds_entity_t CreateTopic(const Participant& participant, const TopicSpec& topic)
 }  // namespace
 
 RawWriter::RawWriter(Participant& participant, const TopicSpec& topic)
-    : participant_(participant), topic_spec_(topic) {
+    : participant_(participant), topic_spec_(topic), hop_times_(HopCountersOf(topic.name)) {
   try {
     topic_ = CreateTopic(participant, topic);
     publisher_ = dds_create_publisher(participant.handle(),
@@ -76,20 +76,22 @@ void RawWriter::Release() {
   if (topic_ > 0) dds_delete(topic_);
 }
 
-void RawWriter::Write(uint32_t type, std::string_view payload) {
-  WriteEnvelope(type, payload);
+void RawWriter::Write(uint32_t type, std::string_view payload, std::chrono::nanoseconds encode) {
+  WriteEnvelope(type, payload, encode);
   Flush();
 }
 
-void RawWriter::WriteBatched(uint32_t type, std::string_view payload) {
-  WriteEnvelope(type, payload);
+void RawWriter::WriteBatched(uint32_t type, std::string_view payload,
+                             std::chrono::nanoseconds encode) {
+  WriteEnvelope(type, payload, encode);
 }
 
 // The domain batches writes (DomainConfig sets Internal/WriteBatch), so dds_write only queues
 // the datagram; dds_write_flush sends it.
 void RawWriter::Flush() { dds_write_flush(writer_); }
 
-void RawWriter::WriteEnvelope(uint32_t type, std::string_view payload) {
+void RawWriter::WriteEnvelope(uint32_t type, std::string_view payload,
+                              std::chrono::nanoseconds encode) {
   if (payload.size() > std::numeric_limits<uint32_t>::max())
     throw WireError(std::string("topic ") + topic_spec_.name + ": payload of " +
                     std::to_string(payload.size()) + " bytes is over 4 GiB");
@@ -104,7 +106,9 @@ void RawWriter::WriteEnvelope(uint32_t type, std::string_view payload) {
   envelope.payload._length = envelope.payload_size;
   envelope.payload._buffer = reinterpret_cast<uint8_t*>(const_cast<char*>(payload.data()));
   envelope.payload._release = false;
+  const auto write_started = std::chrono::steady_clock::now();
   const dds_return_t result = dds_write(writer_, &envelope);
+  hop_times_.AddWrite(encode, std::chrono::steady_clock::now() - write_started);
   if (result == DDS_RETCODE_TIMEOUT) {
     throw WireError(std::string("topic ") + topic_spec_.name + ": publish #" +
                     std::to_string(sequence_) + " could not complete within " +
@@ -145,7 +149,10 @@ bool RawWriter::WaitForAcknowledgments(std::chrono::nanoseconds timeout) {
 
 RawReader::RawReader(Participant& participant, const TopicSpec& topic, uint32_t expected_type,
                      ReaderKind kind)
-    : participant_(participant), topic_spec_(topic), expected_type_(expected_type) {
+    : participant_(participant),
+      topic_spec_(topic),
+      expected_type_(expected_type),
+      hop_times_(kind == ReaderKind::kMember ? &HopCountersOf(topic.name) : nullptr) {
   try {
     topic_ = CreateTopic(participant, topic);
     subscriber_ = dds_create_subscriber(participant.handle(),
@@ -238,10 +245,14 @@ bool RawReader::Take(std::chrono::nanoseconds timeout,
     }
     const EnvelopeView view{envelope->sender, envelope->sequence, envelope->type, envelope->payload,
                             envelope->payload_length};
+    const auto parse_started = std::chrono::steady_clock::now();
     if (!parse(view)) {
       ++stats_.malformed;
       continue;
     }
+    if (hop_times_ != nullptr)
+      hop_times_->AddTake(std::chrono::nanoseconds(dds_time() - info.source_timestamp),
+                          std::chrono::steady_clock::now() - parse_started);
     ++stats_.received;
     return true;
   }

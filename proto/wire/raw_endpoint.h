@@ -17,6 +17,7 @@
 #include <string_view>
 #include <vector>
 
+#include "proto/wire/hop_times.h"
 #include "proto/wire/participant.h"
 #include "proto/wire/topics.h"
 
@@ -42,11 +43,14 @@ class RawWriter {
   // is above its watermark (readers full or slow), at most the topic's blocking time; then
   // throws WireError naming the topic. A failed write still uses up its sequence number, so
   // readers that did not get it count a gap.
-  void Write(uint32_t type, std::string_view payload);
+  // `encode`: how long the caller took to serialise `payload`, for this topic's HopTimes.
+  void Write(uint32_t type, std::string_view payload,
+             std::chrono::nanoseconds encode = std::chrono::nanoseconds(0));
   // As Write, but a small envelope may wait in the writer, packed with the next ones into
   // one datagram, until Flush(), the next Write() or a full datagram: throughput for bursts
   // of small messages at the price of latency. Local readers get it at once either way.
-  void WriteBatched(uint32_t type, std::string_view payload);
+  void WriteBatched(uint32_t type, std::string_view payload,
+                    std::chrono::nanoseconds encode = std::chrono::nanoseconds(0));
   // Sends what WriteBatched left waiting.
   void Flush();
   uint64_t written() const { return sequence_; }
@@ -59,7 +63,7 @@ class RawWriter {
   const TopicSpec& topic() const { return topic_spec_; }
 
  private:
-  void WriteEnvelope(uint32_t type, std::string_view payload);
+  void WriteEnvelope(uint32_t type, std::string_view payload, std::chrono::nanoseconds encode);
   // Deletes what the constructor created (also after it failed half-way).
   void Release();
 
@@ -70,6 +74,7 @@ class RawWriter {
   dds_entity_t writer_ = 0;
   struct dds_statistics* statistics_ = nullptr;
   uint64_t sequence_ = 0;
+  HopCounters& hop_times_;
 };
 
 struct ReceiveStats {
@@ -142,6 +147,7 @@ class RawReader {
   std::map<dds_instance_handle_t, size_t> writer_index_;
   std::vector<WriterRecord> writers_;
   ReceiveStats stats_;
+  HopCounters* hop_times_;  // null for an observer, which is not on any role's path
 };
 
 }  // namespace unthrottle::wire

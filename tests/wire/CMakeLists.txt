@@ -9,6 +9,7 @@ target_link_libraries(wire_peer PRIVATE unthrottle_wire_test_support)
 add_executable(wire_tests
   domain_config_test.cc
   envelope_cdr_test.cc
+  hop_times_test.cc
   participant_test.cc
   pubsub_test.cc
   rejection_test.cc

@@ -12,6 +12,7 @@
 #include <cstdlib>
 #include <iomanip>
 #include <iostream>
+#include <map>
 #include <optional>
 #include <thread>
 #include <vector>
@@ -22,6 +23,7 @@
 #include "learner/backend.h"
 #include "learner/blas_info.h"
 #include "proto/unthrottle/stats_keys.h"
+#include "proto/wire/hop_times.h"
 #include "proto/wire/pubsub.h"
 #include "proto/wire/topics.h"
 #include "tools/study/arms.h"
@@ -74,6 +76,7 @@ struct Measured {
   double cpu_us_per_step = 0;  // CPU time of the whole run (all its threads) per step
   double learner_busy = 0;     // share of the learner's time spent not waiting for batches
   double ratio = 0;            // updates per step, measured by the replay
+  std::map<std::string, wire::HopTimes> hops;  // per topic, over the run (not serial mode)
 };
 
 Measured RunScenario(const Scenario& scenario, const config::SacConfig& sac, int64_t steps) {
@@ -107,10 +110,12 @@ Measured RunScenario(const Scenario& scenario, const config::SacConfig& sac, int
 
   deploy::LaunchOptions options;
   options.config = config;
+  wire::ResetHopTimes();
   const double cpu_before = ProcessCpuSeconds();
   const auto outcome = deploy::LaunchRun(options);
 
   Measured measured;
+  measured.hops = wire::ReadHopTimes();
   measured.steps_per_s = steps / outcome.wall_s;
   measured.cpu_us_per_step = 1e6 * (ProcessCpuSeconds() - cpu_before) / steps;
   double wait_sum = 0;
@@ -136,6 +141,40 @@ Measured RunScenario(const Scenario& scenario, const config::SacConfig& sac, int
   return measured;
 }
 
+// Per topic on a lockstep step's path, what each message costs (microseconds): serialising,
+// the write call, from the write to the reader's take (wake-up and waiting included), parsing;
+// and per step, how many there were and their total.
+void PrintHops(const std::map<std::string, wire::HopTimes>& hops, int64_t steps) {
+  std::cout << "\nlockstep per hop (baseline arm; us per message, from wire/hop_times.h)\n"
+            << std::left << std::setw(17) << "topic" << std::right << std::setw(11)
+            << "msgs/step" << std::setw(9) << "encode" << std::setw(8) << "write"
+            << std::setw(14) << "write->take" << std::setw(9) << "decode" << std::setw(16)
+            << "us/step (all)"
+            << "\n";
+  double total_us = 0;
+  for (const wire::TopicSpec& topic : {wire::kTransitionsTopic, wire::kCreditTopic,
+                                       wire::kSampleRequestsTopic, wire::kSampleBatchesTopic,
+                                       wire::kWeightsTopic}) {
+    const auto found = hops.find(topic.name);
+    if (found == hops.end() || found->second.written == 0) continue;
+    const wire::HopTimes& hop = found->second;
+    const auto per = [](uint64_t ns, uint64_t count) { return count ? 1e-3 * ns / count : 0.0; };
+    const double step_us =
+        1e-3 * (hop.encode_ns + hop.write_ns + hop.transit_ns + hop.decode_ns) / steps;
+    total_us += step_us;
+    std::cout << std::left << std::setw(17) << topic.name << std::right << std::setprecision(2)
+              << std::setw(11) << static_cast<double>(hop.written) / steps << std::setprecision(1)
+              << std::setw(9) << per(hop.encode_ns, hop.written) << std::setw(8)
+              << per(hop.write_ns, hop.written) << std::setw(14)
+              << per(hop.transit_ns, hop.taken) << std::setw(9) << per(hop.decode_ns, hop.taken)
+              << std::setw(16) << step_us << "\n";
+  }
+  std::cout << "(write->take starts inside the write call; a lockstep step waits on these in "
+               "turn, so their sum, "
+            << std::setprecision(0) << total_us
+            << " us/step, bounds the pipeline's share of it from above)\n";
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -159,6 +198,7 @@ int main(int argc, char** argv) {
             << "\n";
   const Scenario serial{"serial", 1, 1, 0, "serial"};
   const Scenario lockstep{"lockstep", 1, 1, 0};
+  std::map<std::string, wire::HopTimes> baseline_hops;
   for (const std::string arm : {"baseline", "gated", "ungated"}) {
     config::SacConfig sac;
     sac.set_backend(backend);
@@ -166,6 +206,7 @@ int main(int argc, char** argv) {
     const double bare = BareUpdatesPerSecond(sac, 2000);
     const Measured one_loop = RunScenario(serial, sac, steps);
     const Measured dds = RunScenario(lockstep, sac, steps);
+    if (arm == "baseline") baseline_hops = dds.hops;
     // What the distributed run costs per step beyond the serial one: the pipeline, in wall
     // time and in CPU time (which a busy machine disturbs less).
     const double pipeline_us = 1e6 / dds.steps_per_s - 1e6 / one_loop.steps_per_s;
@@ -176,6 +217,8 @@ int main(int argc, char** argv) {
               << pipeline_us << std::setw(20) << one_loop.cpu_us_per_step << std::setw(17)
               << dds.cpu_us_per_step - one_loop.cpu_us_per_step << "\n";
   }
+
+  PrintHops(baseline_hops, steps);
 
   config::SacConfig sac;
   sac.set_backend(backend);
