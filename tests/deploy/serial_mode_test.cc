@@ -232,9 +232,9 @@ TEST(SerialMode, StepTIsCollectedWithThePolicyOfUpdateTMinusLearningStarts) {
 }
 
 // A debugger sees one thread: `unthrottle run --set mode="serial"` as a child process, its
-// /proc/<pid>/task counted over and over from its first progress line ("[run] steps ...",
-// printed by the run's own loop) to its last ("run complete"). Before the run, while the
-// libraries load, LibTorch's OpenBLAS has a pool of its own, which the run ends.
+// /proc/<pid>/task counted over and over from its start to its last line ("run complete").
+// The Eigen backend loads no LibTorch, so not even start-up has a second thread (with the torch
+// backend, LibTorch's OpenBLAS starts a pool of its own when it loads, which the run ends).
 TEST(SerialMode, ARunIsOneThread) {
   TempDir dir("serial-thread");
   const fs::path cli = fs::read_symlink("/proc/self/exe").parent_path() / "unthrottle";
@@ -253,7 +253,7 @@ TEST(SerialMode, ARunIsOneThread) {
       if (line->rfind("[run] steps", 0) == 0) running = true;
       if (line->rfind("run complete", 0) == 0) complete = true;
     }
-    if (!running || complete) continue;
+    if (complete) continue;
     std::error_code error;
     size_t threads = 0;
     for (auto it = fs::directory_iterator(tasks, error); !error && it != fs::directory_iterator();
@@ -264,7 +264,8 @@ TEST(SerialMode, ARunIsOneThread) {
     ++samples;
   }
   EXPECT_EQ(*status, 0);
-  EXPECT_GT(samples, 20u) << "too few counts while the run ran";
+  EXPECT_TRUE(running) << "no progress line from the run's loop";
+  EXPECT_GT(samples, 20u) << "too few counts while the process ran";
   EXPECT_EQ(most, 1u);
   // The run went through the launcher's serial dispatch and finished.
   EXPECT_NE(ReadFile(dir.path() / "run" / "curve.csv").find("\n6000,"), std::string::npos);
