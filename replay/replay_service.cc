@@ -370,8 +370,8 @@ void ReplayService::PublishStats() {
   values["snapshots"] = static_cast<double>(snapshots_taken_);
   values["snapshot_failures"] = static_cast<double>(snapshot_failures_);
   values["publish_failures"] = static_cast<double>(publish_failures_);
-  values["actors_lost"] = static_cast<double>(core_.actors_lost());
-  values["beyond_credit_batches"] = static_cast<double>(counters.beyond_credit_batches);
+  values[stats::kActorsLost] = static_cast<double>(core_.actors_lost());
+  values[stats::kBeyondCreditBatches] = static_cast<double>(counters.beyond_credit_batches);
   try {
     stats_.Publish(stats);
   } catch (const wire::WireError& error) {

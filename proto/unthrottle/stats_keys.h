@@ -13,7 +13,8 @@ inline constexpr char kEpisodes[] = "episodes";
 inline constexpr char kPolicyVersion[] = "policy_version";
 // Updates between the policy acted with and the one the protocol would have by now.
 inline constexpr char kPolicyLag[] = "policy_lag";
-inline constexpr char kFinished[] = "finished";  // 1 in the last stats once the budget is used
+// 1 while the actor has taken every step its credit allows and waits for more or for STOP.
+inline constexpr char kFinished[] = "finished";
 inline constexpr char kCreditGaps[] = "credit_gaps";
 
 // Replay.
@@ -33,6 +34,10 @@ inline constexpr char kTransitionsGaps[] = "transitions_gaps";
 inline constexpr char kTransitionsRejectedEnvelopes[] = "transitions_rejected_envelopes";
 inline constexpr char kRequestsGaps[] = "requests_gaps";
 inline constexpr char kRequestsRejectedEnvelopes[] = "requests_rejected_envelopes";
+// Actors declared lost (silent too long, docs in deploy/dds/README.md), and batches refused
+// because they went beyond the credit a lost actor that came back was cut back to.
+inline constexpr char kActorsLost[] = "actors_lost";
+inline constexpr char kBeyondCreditBatches[] = "beyond_credit_batches";
 
 // Learner.
 inline constexpr char kUpdates[] = "updates";  // request indices done
@@ -70,7 +75,8 @@ inline constexpr const char* kRejectionCounters[] = {kRejectedBatches,
                                                      kBatchMalformed,
                                                      kTransitionsRejectedEnvelopes,
                                                      kRequestsRejectedEnvelopes,
-                                                     kGapBatches};
+                                                     kGapBatches,
+                                                     kBeyondCreditBatches};
 // The counters of messages lost on the wire (sequence gaps).
 inline constexpr const char* kGapCounters[] = {kTransitionsGaps, kRequestsGaps, kBatchGaps,
                                                kCreditGaps};

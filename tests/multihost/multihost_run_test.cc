@@ -25,6 +25,7 @@
 
 #include "deploy/launcher.h"
 #include "deploy/run_folder.h"
+#include "proto/unthrottle/stats_keys.h"
 #include "tests/deploy/run_test_util.h"
 #include "tests/multihost/test_network.h"
 #include "tests/multihost/test_pki.h"
@@ -248,7 +249,7 @@ AcrossHosts RunWithHostBCutOff(const fs::path& run_dir, std::chrono::seconds dow
       "replay: %.0f duplicate batches, %.0f after a hole and %.0f beyond a lost actor's credit "
       "refused, %.0f actors lost\n",
       value(replay, "duplicate_batches"), value(replay, "gap_batches"),
-      value(replay, "beyond_credit_batches"), value(replay, "actors_lost"));
+      value(replay, stats::kBeyondCreditBatches), value(replay, stats::kActorsLost));
   return outcome;
 }
 
@@ -259,8 +260,8 @@ TEST_F(MultiHost, ActorHostCutOffForFiveSecondsLosesNothingAndStoresNothingTwice
   // Host b's actor heard the STOP: it was back in the run.
   EXPECT_TRUE(outcome.completed);
   // Five seconds is well within the time after which an actor is declared lost.
-  EXPECT_EQ(outcome.stats.at("replay").at("actors_lost"), 0);
-  EXPECT_EQ(outcome.stats.at("replay").at("beyond_credit_batches"), 0);
+  EXPECT_EQ(outcome.stats.at("replay").at(stats::kActorsLost), 0);
+  EXPECT_EQ(outcome.stats.at("replay").at(stats::kBeyondCreditBatches), 0);
 }
 
 TEST_F(MultiHost, ActorHostBackAfterItsActorWasDeclaredLostRejoinsAndStoresNothingTwice) {
@@ -275,7 +276,7 @@ TEST_F(MultiHost, ActorHostBackAfterItsActorWasDeclaredLostRejoinsAndStoresNothi
   // and the checks above found every step stored once (what it took beyond its cut-back
   // credit was refused and taken again from where the replay stood).
   EXPECT_TRUE(outcome.completed);
-  EXPECT_EQ(outcome.stats.at("replay").at("actors_lost"), 1);
+  EXPECT_EQ(outcome.stats.at("replay").at(stats::kActorsLost), 1);
   const std::string log = ReadFile(dir.path() / "run" / "logs" / "actor-1.log");
   std::printf("actor 1 %s\n", log.find("took back its credit") != std::string::npos
                                   ? "took steps beyond its cut-back credit and started over"
@@ -309,7 +310,7 @@ TEST_F(MultiHost, ActorHostCutOffForGoodIsDeclaredLostAndTheRunCompletesWithoutI
       RunWithHostBCutOff(dir.path() / "run", seconds(4), std::nullopt, &down_at);
   // Declared lost once silent for 10 s (replay_service.h); without that its unused credit
   // would hold back the end of the budget and the run would never complete.
-  EXPECT_EQ(outcome.stats.at("replay").at("actors_lost"), 1);
+  EXPECT_EQ(outcome.stats.at("replay").at(stats::kActorsLost), 1);
   auto since_down = [&](std::chrono::system_clock::time_point at) {
     return std::chrono::duration<double>(at - down_at).count();
   };
