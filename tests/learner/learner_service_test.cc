@@ -120,7 +120,8 @@ class Counterparts {
     const auto deadline = Clock::now() + timeout;
     Rng rng(4);
     while (Clock::now() < deadline && !final_ && !until()) {
-      while (auto request = requests_.Poll()) {
+      // `until` between requests too: a fast learner asks for the next one at once.
+      for (auto request = requests_.Poll(); request && !until(); request = requests_.Poll()) {
         const uint64_t k = request->message.request_index();
         requested_.push_back(k);
         ASSERT_TRUE(wire::WaitForMatched(batches_, 1, seconds(10)));
