@@ -57,17 +57,17 @@ class Outbox {
   // The sent messages due to go out again by the rule above, in key order; they count as sent
   // at `now`. Queued messages are not among them (TakeQueued sends those).
   std::vector<const Message*> TakeDue(Clock::time_point now) {
-    std::vector<const Message*> out;
-    if (rule_ == Resend::kAllAfterSilence) {
-      if (now - last_progress_ < resend_after_ || now - last_resend_ < resend_after_) return out;
-      last_resend_ = now;
-    }
-    for (auto& [key, entry] : held_) {
-      if (!entry.sent || (rule_ == Resend::kEach && now - entry.sent_at < resend_after_)) continue;
-      entry.sent_at = now;
-      out.push_back(&entry.message);
-    }
-    return out;
+    if (rule_ == Resend::kEach) return SendAgain(now, /*sent_by=*/now - resend_after_);
+    if (now - last_progress_ < resend_after_ || now - last_resend_ < resend_after_) return {};
+    return TakeAllSent(now);
+  }
+
+  // Every sent message at once (a new reader appeared, which has none of them), in key order;
+  // they count as sent at `now`, and for kAllAfterSilence the next TakeDue waits
+  // `resend_after` from `now`.
+  std::vector<const Message*> TakeAllSent(Clock::time_point now) {
+    last_resend_ = now;
+    return SendAgain(now, /*sent_by=*/Clock::time_point::max());
   }
 
   // For kAllAfterSilence: the reader made progress at `now` (the silence starts again).
@@ -93,6 +93,17 @@ class Outbox {
     Clock::time_point sent_at;
     bool sent = false;
   };
+
+  // The sent messages that last went out at or before `sent_by`, as sent again at `now`.
+  std::vector<const Message*> SendAgain(Clock::time_point now, Clock::time_point sent_by) {
+    std::vector<const Message*> out;
+    for (auto& [key, entry] : held_) {
+      if (!entry.sent || entry.sent_at > sent_by) continue;
+      entry.sent_at = now;
+      out.push_back(&entry.message);
+    }
+    return out;
+  }
 
   const Resend rule_;
   const Clock::duration resend_after_;

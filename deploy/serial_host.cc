@@ -158,10 +158,10 @@ void SerialRun::Apply(const msg::SampleBatch& batch) {
     const learner::BatchView view =
         learner::ViewSampleBatch(batch, params.obs_dim, params.act_dim, config_.sac().batch_size());
     diagnostics_.Add(backend_->Update(view));
-    ++applied_;
+    learner_.CountTrained();
   } catch (const learner::BatchError& error) {
     // As the learner role does: the index counts as done without an update.
-    ++rejected_;
+    learner_.CountRejected();
     spdlog::error("serial: rejected the batch for index {} (no update applied): {}",
                   learner_.done(), error.what());
   }
@@ -225,14 +225,10 @@ void SerialRun::RecordStats(bool force) {
 
   msg::Stats& learner = all[1];
   learner.set_role(RoleName::Learner().str());
+  learner_.AddStats(learner);
   auto& l = *learner.mutable_values();
-  l[stats::kUpdates] = static_cast<double>(learner_.done());
-  l["applied_updates"] = static_cast<double>(applied_);
-  l[stats::kTotalUpdates] = static_cast<double>(learner_.total_updates());
-  l[stats::kUpdatesPerS] = rate(applied_, applied_at_last_stats_);
-  l[stats::kEnvSteps] = static_cast<double>(learner_.env_steps());
+  l[stats::kUpdatesPerS] = rate(learner_.trained(), applied_at_last_stats_);
   l[stats::kWeightsVersion] = static_cast<double>(policy_ ? policy_->version() : 0);
-  l[stats::kRejectedBatches] = static_cast<double>(rejected_);
   l["checkpoints"] = static_cast<double>(checkpoints_.written());
   l["checkpoint_failures"] = static_cast<double>(checkpoints_.failures());
   l["log_alpha"] = backend_->log_alpha();
@@ -268,7 +264,7 @@ void SerialRun::RecordStats(bool force) {
   tensorboard_.Flush();
   last_stats_ = now;
   steps_at_last_stats_ = collector_.steps();
-  applied_at_last_stats_ = applied_;
+  applied_at_last_stats_ = learner_.trained();
 }
 
 void SerialRun::Report(bool force) {

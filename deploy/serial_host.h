@@ -127,8 +127,6 @@ class SerialRun {
 
   // Counters for the stats.
   uint64_t episodes_ = 0;
-  uint64_t applied_ = 0;
-  uint64_t rejected_ = 0;
   learner::DiagnosticsAggregator diagnostics_;
   Clock::time_point last_stats_;
   Clock::time_point last_report_;

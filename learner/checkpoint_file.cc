@@ -12,6 +12,8 @@
 #include <sstream>
 #include <string>
 
+#include "common/run_protocol.h"
+
 namespace unthrottle::learner {
 namespace {
 
@@ -122,6 +124,30 @@ std::optional<std::filesystem::path> NewestCheckpoint(const std::filesystem::pat
     }
   }
   return std::nullopt;
+}
+
+std::optional<ckpt::Checkpoint> LoadCheckpointToRestore(const std::filesystem::path& run_dir,
+                                                        const config::RunConfig& config) {
+  const std::optional<std::filesystem::path> newest = NewestCheckpoint(run_dir);
+  if (!newest) {
+    spdlog::warn("learner: restoring, but {} holds no checkpoint; starting afresh",
+                 CheckpointFolder(run_dir).string());
+    return std::nullopt;
+  }
+  ckpt::Checkpoint checkpoint = ReadCheckpointFile(*newest);
+  if (checkpoint.config().run_id() != config.run_id())
+    throw CheckpointError(newest->string() + ": a checkpoint of run " +
+                          checkpoint.config().run_id() + ", not of " + config.run_id());
+  if (checkpoint.request_index() == 0 && checkpoint.updates() > 0)
+    checkpoint.set_request_index(CheckpointIndex(*newest).value_or(checkpoint.updates()));
+  const uint64_t total_updates = RunProtocol(config).total_updates();
+  if (checkpoint.request_index() > total_updates)
+    throw CheckpointError(newest->string() + ": " + std::to_string(checkpoint.request_index()) +
+                          " indices done, this run has only " + std::to_string(total_updates));
+  spdlog::info("learner: restoring {} ({} indices done, {} env steps, {} snapshots to evaluate)",
+               newest->string(), checkpoint.request_index(), checkpoint.env_steps(),
+               checkpoint.unacknowledged_snapshots_size());
+  return checkpoint;
 }
 
 ckpt::Checkpoint AssembleCheckpoint(const LearnerBackend& backend, const LearnerCore& core,

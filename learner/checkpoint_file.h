@@ -39,6 +39,13 @@ std::optional<uint64_t> CheckpointIndex(const std::filesystem::path& path);
 // logged and skipped); nullopt when there is none. Cost: reads files until one parses.
 std::optional<std::filesystem::path> NewestCheckpoint(const std::filesystem::path& run_dir);
 
+// The checkpoint a restarted or resumed learner of the run `config` continues from: the newest
+// in run_dir (NewestCheckpoint); nullopt, with a warning, when there is none. One of the
+// earlier layout without request_index takes it from its name. Throws CheckpointError naming
+// the file when it is of another run or has more indices done than the run has updates.
+std::optional<ckpt::Checkpoint> LoadCheckpointToRestore(const std::filesystem::path& run_dir,
+                                                        const config::RunConfig& config);
+
 // The learner's checkpoint after core.done() indices: the backend's networks and optimisers,
 // the core's position (request_index, env_steps) and the snapshots it still holds for the
 // evaluator, and the run's `config` (a resumed run checks whose checkpoint it is).

@@ -4,6 +4,8 @@
 #include <stdexcept>
 #include <string>
 
+#include "proto/unthrottle/stats_keys.h"
+
 namespace unthrottle::learner {
 
 LearnerCore::LearnerCore(const config::RunConfig& config, bool repeat_requests)
@@ -26,6 +28,7 @@ void LearnerCore::Restore(uint64_t done, uint64_t env_steps,
   done_ = done;
   next_request_ = done + 1;
   env_steps_ = env_steps;
+  trained_ = done;
   // Every checkpoint is written after the snapshots of its index were queued.
   evaluated_through_ = env_steps;
   for (const msg::EvalSnapshot& snapshot : snapshots) QueueSnapshot(snapshot);
@@ -42,6 +45,7 @@ msg::SampleRequest LearnerCore::Request(uint64_t index, bool repeat, Clock::time
   request.set_batch_size(batch_size_);
   request.set_repeat(repeat);
   requests_.AddSent(index, request, now);
+  ++requests_sent_;
   return request;
 }
 
@@ -83,6 +87,16 @@ std::vector<uint64_t> LearnerCore::InitialEvaluations() {
   return steps;
 }
 
+void LearnerCore::CountTrained() {
+  ++trained_;
+  consecutive_rejections_ = 0;
+}
+
+void LearnerCore::CountRejected() {
+  ++rejected_;
+  ++consecutive_rejections_;
+}
+
 LearnerCore::AfterIndex LearnerCore::FinishIndex(uint64_t batch_env_steps, Clock::time_point now) {
   AfterIndex after;
   env_steps_ = std::max(env_steps_, batch_env_steps);
@@ -99,12 +113,18 @@ bool LearnerCore::WeightsDue() const {
   return done_ % weights_every_ == 0 || done_ == total_updates();
 }
 
-std::vector<msg::SampleRequest> LearnerCore::RequestsToResend(Clock::time_point now) {
+std::vector<msg::SampleRequest> LearnerCore::RequestsToResend(Clock::time_point now,
+                                                              int replay_readers) {
+  const bool new_reader = replay_readers_ && replay_readers > *replay_readers_;
+  replay_readers_ = replay_readers;
   std::vector<msg::SampleRequest> again;
-  for (const msg::SampleRequest* request : requests_.TakeDue(now)) {
+  for (const msg::SampleRequest* request :
+       new_reader ? requests_.TakeAllSent(now) : requests_.TakeDue(now)) {
     again.push_back(*request);
     again.back().set_repeat(true);
   }
+  requests_sent_ += again.size();
+  requests_resent_ += again.size();
   return again;
 }
 
@@ -118,21 +138,48 @@ std::vector<const msg::EvalSnapshot*> LearnerCore::TakeQueuedSnapshots(Clock::ti
 }
 
 std::vector<const msg::EvalSnapshot*> LearnerCore::TakeSnapshotsToResend(Clock::time_point now) {
-  return snapshots_.TakeDue(now);
+  std::vector<const msg::EvalSnapshot*> again = snapshots_.TakeDue(now);
+  snapshots_republished_ += again.size();
+  return again;
 }
 
 void LearnerCore::Acknowledge(const msg::EvalResult& result) {
   snapshots_.Acknowledge({result.env_step(), result.final()});
 }
 
-void LearnerCore::MarkSuspended(Clock::time_point now) {
+void LearnerCore::Suspend(Clock::time_point now, bool by_host) {
   if (!suspend_since_) suspend_since_ = now;
+  host_stopped_ = host_stopped_ || by_host;
 }
 
 bool LearnerCore::IdleLongEnoughToCut(Clock::time_point now, bool replay_reader_gone) const {
   if (!suspend_since_) return false;
   const auto idle = replay_reader_gone ? kCutIdle : kCutIdleMax;
   return now - std::max(*suspend_since_, last_batch_) >= idle;
+}
+
+bool LearnerCore::AwaitsCutAcknowledgments(Clock::time_point now, bool evaluator_matched) const {
+  return unacknowledged_snapshots() > 0 && evaluator_matched && cut_since_ &&
+         now - *cut_since_ < kCutAckWait;
+}
+
+bool LearnerCore::AwaitsFinalAcknowledgments(bool evaluator_seen) const {
+  return unacknowledged_snapshots() > 0 && evaluator_seen && !stopped_ && !host_stopped_;
+}
+
+void LearnerCore::AddStats(msg::Stats& stats) const {
+  auto& values = *stats.mutable_values();
+  values[stats::kUpdates] = static_cast<double>(done_);
+  values["applied_updates"] = static_cast<double>(trained_);
+  values[stats::kTotalUpdates] = static_cast<double>(total_updates());
+  values[stats::kEnvSteps] = static_cast<double>(env_steps_);
+  values["requests_sent"] = static_cast<double>(requests_sent_);
+  values["requests_resent"] = static_cast<double>(requests_resent_);
+  values["pending_batches"] = static_cast<double>(pending_.size());
+  values[stats::kRejectedBatches] = static_cast<double>(rejected_);
+  values[stats::kUnexpectedBatches] = static_cast<double>(unexpected_);
+  values["unacknowledged_snapshots"] = static_cast<double>(snapshots_.size());
+  values["snapshots_republished"] = static_cast<double>(snapshots_republished_);
 }
 
 }  // namespace unthrottle::learner

@@ -1,19 +1,22 @@
 #pragma once
 // Everything the learner decides, without the wire and without the networks: which sample
-// requests are out and which come again, in which order batches are applied, what follows
+// requests are out and which go out again, in which order batches are applied, what follows
 // index k (the next request, evaluation snapshots, a checkpoint, weights), which snapshots
-// still await the evaluator, and when a suspended run is cut. The learner service
-// (learner_service.h) trains on what TakeNext returns, publishes what the core returns and
-// feeds it what arrives; its header states the protocol this follows.
+// still await the evaluator, and how a stopped or suspended run ends (at a checkpoint, at a
+// cut, and how long it waits for the evaluator first). The learner role (learner_service.h)
+// and serial mode (deploy/serial_host.h) train on what TakeNext returns, send what the core
+// returns and feed it what arrives; learner_service.h states the protocol this follows.
 //
 // Requests: indices 1..U (U = RunProtocol::total_updates), sac.prefetch of them out at a
-// time, each asked once and, when no batch came for kRequestResend, asked again marked
-// repeat (an Outbox, kAllAfterSilence). Batches wait until every lower index was applied.
+// time, each asked once. The outstanding ones are asked again, marked repeat (an Outbox,
+// kAllAfterSilence): all at once when a new reader appeared on sample_requests (a restarted
+// replay, which has none of them), else when no batch came for kRequestResend. Batches wait
+// until every lower index was applied.
 // Snapshots: an Outbox keyed by (env_step, final), each sent again kEvalResend after it last
 // went out, until its EvalResult arrives.
 //
 // Cost: Receive, TakeNext O(log P) for P batches waiting; FinishIndex O(evaluations due);
-// the Outbox calls O(n) for n messages held. Not thread-safe.
+// the Outbox calls O(n) for n messages held; the rest O(1). Not thread-safe.
 
 #include <chrono>
 #include <cstdint>
@@ -39,6 +42,9 @@ class LearnerCore {
   // kCutIdleMax. Cutting while the replay may still serve would not be a consistent cut.
   static constexpr std::chrono::seconds kCutIdle{1};
   static constexpr std::chrono::seconds kCutIdleMax{30};
+  // The longest a cut waits for the evaluator's acknowledgments (then they go into the
+  // checkpoint).
+  static constexpr std::chrono::seconds kCutAckWait{30};
 
   using SnapshotKey = std::pair<uint64_t, bool>;  // (env_step, final)
 
@@ -57,9 +63,9 @@ class LearnerCore {
   // learner: the replay may have served any index it asks for to the learner before it).
   LearnerCore(const config::RunConfig& config, bool repeat_requests);
 
-  // Continues after `done` indices (a checkpoint's request_index) whose batches reported
-  // `env_steps`; `snapshots` (the checkpoint's unacknowledged ones) are queued again. Throws
-  // std::invalid_argument when done > U.
+  // Continues after `done` indices (a checkpoint's request_index, all counted as trained)
+  // whose batches reported `env_steps`; `snapshots` (the checkpoint's unacknowledged ones)
+  // are queued again. Throws std::invalid_argument when done > U.
   void Restore(uint64_t done, uint64_t env_steps, const std::vector<msg::EvalSnapshot>& snapshots);
 
   // The run starts at `now`: the silence before a request is asked again counts from here.
@@ -78,30 +84,58 @@ class LearnerCore {
   // The batch for index done + 1 when it arrived; done becomes that index. Then the learner
   // trains on it (or rejects it) and calls FinishIndex.
   std::optional<msg::SampleBatch> TakeNext();
+  // The batch for index done was trained on, or rejected (no gradient step; the index counts
+  // as done all the same). Call one of them, then FinishIndex.
+  void CountTrained();
+  void CountRejected();
   // After index done: the batch reported `batch_env_steps`.
   AfterIndex FinishIndex(uint64_t batch_env_steps, Clock::time_point now);
   // The weights of version k are published after index k when this holds (also after 0).
   bool WeightsDue() const;
 
-  // Requests out but unanswered for kRequestResend of silence (no batch), marked repeat.
-  std::vector<msg::SampleRequest> RequestsToResend(Clock::time_point now);
+  // The requests out and unanswered to ask again at `now`, marked repeat: every one when
+  // `replay_readers` (the readers matched on sample_requests) grew since the last call (a new
+  // replay appeared: it has none of them), else those with no batch for kRequestResend (the
+  // rule above). The first call only notes `replay_readers`.
+  std::vector<msg::SampleRequest> RequestsToResend(Clock::time_point now, int replay_readers);
 
   // Snapshots: QueueSnapshot replaces one of the same (env_step, final).
   void QueueSnapshot(msg::EvalSnapshot snapshot);
   bool HasQueuedSnapshots() const { return snapshots_.HasQueued(); }
   std::vector<const msg::EvalSnapshot*> TakeQueuedSnapshots(Clock::time_point now);
+  // Sent ones not acknowledged kEvalResend after they last went out; counted as republished.
   std::vector<const msg::EvalSnapshot*> TakeSnapshotsToResend(Clock::time_point now);
   void Acknowledge(const msg::EvalResult& result);
   // Queued or sent, in (env_step, final) order: what a checkpoint keeps.
   std::vector<const msg::EvalSnapshot*> UnacknowledgedSnapshots() const { return snapshots_.All(); }
   size_t unacknowledged_snapshots() const { return snapshots_.size(); }
 
-  // The cut. MarkSuspended records when a suspend was first asked for (later calls keep it).
-  void MarkSuspended(Clock::time_point now);
+  // How a run ends before its last index. Stop: Control STOP (the learner ends where it is,
+  // with a checkpoint). Suspend: Control SUSPEND or, `by_host`, the host's stop signal (the
+  // run ends at a cut); the first call's `now` counts for IdleLongEnoughToCut.
+  void Stop() { stopped_ = true; }
+  void Suspend(Clock::time_point now, bool by_host);
+  bool stopped() const { return stopped_; }
+  bool suspended() const { return suspend_since_.has_value(); }
+  // A suspend and no STOP: the run ends at a cut, not at a checkpoint.
+  bool cut_requested() const { return suspended() && !stopped_; }
+  // Whether a suspended learner cuts after the index just finished (never after the last:
+  // the run completes), before it publishes that index's weights.
+  bool CutsAfterIndex() const { return suspended() && done_ < protocol_.total_updates(); }
   // Whether a suspended learner waited long enough for an update to cut after (above).
   bool IdleLongEnoughToCut(Clock::time_point now, bool replay_reader_gone) const;
-  // Whether a suspended learner cuts after the index just finished (not after the last).
-  bool CutsAfterIndex() const { return done_ < protocol_.total_updates(); }
+  // The cut starts at `now`.
+  void BeginCut(Clock::time_point now) { cut_since_ = now; }
+  bool cut() const { return cut_since_.has_value(); }
+
+  // Whether the learner still waits for the evaluator's acknowledgments before it writes its
+  // checkpoint and ends. At the cut: while snapshots are unacknowledged, an evaluator is
+  // matched and kCutAckWait has not passed since BeginCut (the curve up to the cut is written
+  // before the roles stop). After the final snapshot: while snapshots are unacknowledged and
+  // an evaluator was ever seen (the launcher waits for the final result), until STOP or the
+  // host's signal.
+  bool AwaitsCutAcknowledgments(Clock::time_point now, bool evaluator_matched) const;
+  bool AwaitsFinalAcknowledgments(bool evaluator_seen) const;
 
   const RunProtocol& protocol() const { return protocol_; }
   uint64_t total_updates() const { return protocol_.total_updates(); }
@@ -112,6 +146,17 @@ class LearnerCore {
   uint64_t unexpected_batches() const { return unexpected_; }
   // The highest index requested so far.
   uint64_t requested_through() const { return next_request_ - 1; }
+  // Counts for the stats: every request handed out (resends included), resends, snapshots
+  // republished, indices trained on and rejected (and rejected in a row, up to the last).
+  uint64_t requests_sent() const { return requests_sent_; }
+  uint64_t requests_resent() const { return requests_resent_; }
+  uint64_t snapshots_republished() const { return snapshots_republished_; }
+  uint64_t trained() const { return trained_; }
+  uint64_t rejected() const { return rejected_; }
+  uint64_t consecutive_rejections() const { return consecutive_rejections_; }
+  // Puts the counts above, the progress (updates, env steps) and what is held (batches
+  // waiting, snapshots unacknowledged) into `stats` under their stats keys.
+  void AddStats(msg::Stats& stats) const;
 
  private:
   msg::SampleRequest Request(uint64_t index, bool repeat, Clock::time_point now);
@@ -131,8 +176,20 @@ class LearnerCore {
   uint64_t env_steps_ = 0;          // of the last applied batch
   uint64_t evaluated_through_ = 0;  // env steps whose evaluations are queued
   uint64_t unexpected_ = 0;
-  std::optional<Clock::time_point> suspend_since_;
   Clock::time_point last_batch_{};
+  std::optional<int> replay_readers_;  // at the last RequestsToResend
+
+  bool stopped_ = false;
+  bool host_stopped_ = false;
+  std::optional<Clock::time_point> suspend_since_;
+  std::optional<Clock::time_point> cut_since_;
+
+  uint64_t requests_sent_ = 0;
+  uint64_t requests_resent_ = 0;
+  uint64_t snapshots_republished_ = 0;
+  uint64_t trained_ = 0;
+  uint64_t rejected_ = 0;
+  uint64_t consecutive_rejections_ = 0;
 };
 
 }  // namespace unthrottle::learner

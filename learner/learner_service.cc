@@ -23,31 +23,12 @@ constexpr std::chrono::milliseconds kPollInterval{50};
 constexpr std::chrono::seconds kStatsInterval{1};
 constexpr std::chrono::seconds kMatchLogInterval{5};
 
-std::optional<ckpt::Checkpoint> LoadForRestore(const RoleContext& context, bool restore) {
-  if (!restore) return std::nullopt;
-  const std::optional<std::filesystem::path> newest = NewestCheckpoint(context.run_dir);
-  if (!newest) {
-    spdlog::warn("learner: restoring, but {} holds no checkpoint; starting afresh",
-                 CheckpointFolder(context.run_dir).string());
-    return std::nullopt;
-  }
-  ckpt::Checkpoint checkpoint = ReadCheckpointFile(*newest);
-  if (checkpoint.config().run_id() != context.config.run_id())
-    throw CheckpointError(newest->string() + ": a checkpoint of run " +
-                          checkpoint.config().run_id() + ", not of " + context.config.run_id());
-  if (checkpoint.request_index() == 0 && checkpoint.updates() > 0)
-    checkpoint.set_request_index(CheckpointIndex(*newest).value_or(checkpoint.updates()));
-  spdlog::info("learner: restoring {} ({} indices done, {} env steps, {} snapshots to evaluate)",
-               newest->string(), checkpoint.request_index(), checkpoint.env_steps(),
-               checkpoint.unacknowledged_snapshots_size());
-  return checkpoint;
-}
-
 }  // namespace
 
 LearnerService::LearnerService(const RoleContext& context, LearnerServiceOptions options)
     : context_(context),
-      restored_(LoadForRestore(context, options.restore)),
+      restored_(options.restore ? LoadCheckpointToRestore(context.run_dir, context.config)
+                                : std::nullopt),
       backend_(MakeRunBackend(context.config, restored_)),
       core_(context.config, /*repeat_requests=*/options.restore),
       batch_size_(context.config.sac().batch_size()),
@@ -62,15 +43,9 @@ LearnerService::LearnerService(const RoleContext& context, LearnerServiceOptions
       checkpoints_(context.run_dir,
                    restored_ ? std::optional<uint64_t>(restored_->request_index()) : std::nullopt) {
   if (!restored_) return;
-  const uint64_t done = restored_->request_index();
-  if (done > core_.total_updates())
-    throw CheckpointError("learner: the checkpoint has " + std::to_string(done) +
-                          " indices done, this run has only " +
-                          std::to_string(core_.total_updates()));
   const auto& snapshots = restored_->unacknowledged_snapshots();
-  core_.Restore(done, restored_->env_steps(),
+  core_.Restore(restored_->request_index(), restored_->env_steps(),
                 std::vector<msg::EvalSnapshot>(snapshots.begin(), snapshots.end()));
-  applied_ = done;
 }
 
 void LearnerService::Run() {
@@ -80,37 +55,33 @@ void LearnerService::Run() {
   spdlog::info("learner: {} updates ({} backend, {} arm){}", core_.total_updates(),
                config.sac().backend(), config.sac().bypass_off() ? "baseline" : "bypass",
                restored_ ? ", resumed after " + std::to_string(core_.done()) : "");
-  if (restored_) {
-    if (core_.WeightsDue()) PublishWeights();
-  } else {
-    PublishWeights();
+  if (!restored_ || core_.WeightsDue()) PublishWeights();
+  if (!restored_)
     for (uint64_t step : core_.InitialEvaluations()) QueueSnapshot(step, /*final=*/false);
-  }
   // A restored learner's queue holds the snapshots its checkpoint had not seen evaluated.
   if (!SendSnapshots()) return Halt();
   if (!core_.finished()) {
     if (!WaitForReader("sample_requests", [this] { return requests_.MatchedReaders(); }))
       return Halt();
     requests_matched_ = true;
-    for (const msg::SampleRequest& request : core_.OpenWindow(Clock::now())) Publish(request);
+    for (const msg::SampleRequest& request : core_.OpenWindow(Clock::now()))
+      requests_.Publish(request);
   }
   while (!core_.finished()) {
-    if (StopRequested()) {
+    TakeControl();
+    if (core_.stopped()) {
       spdlog::info("learner: stopped after {} of {} updates", core_.done(), core_.total_updates());
       WriteCheckpoint();
       MaybePublishStats(/*force=*/true);
       return;
     }
-    if (SuspendRequested()) {
-      core_.MarkSuspended(Clock::now());
-      if (core_.IdleLongEnoughToCut(Clock::now(),
-                                    /*replay_reader_gone=*/requests_.MatchedReaders() == 0))
-        return Cut();
-    }
+    const int replay_readers = requests_.MatchedReaders();
+    if (core_.IdleLongEnoughToCut(Clock::now(), /*replay_reader_gone=*/replay_readers == 0))
+      return Cut();
     MaybePublishStats(/*force=*/false);
     TakeResults(std::chrono::milliseconds(0));
     RepublishUnacknowledged();
-    ResendOutstandingRequests();
+    ResendOutstandingRequests(replay_readers);
     const auto waiting_since = Clock::now();
     std::optional<wire::Received<msg::SampleBatch>> received = batches_.Take(kPollInterval);
     waiting_ += Clock::now() - waiting_since;
@@ -121,29 +92,31 @@ void LearnerService::Run() {
                    core_.done(), core_.requested_through());
     while (std::optional<msg::SampleBatch> batch = core_.TakeNext()) {
       Apply(*batch);
-      if (cut_) return;
+      if (core_.cut()) return;
     }
   }
   QueueSnapshot(static_cast<uint64_t>(config.total_steps()), /*final=*/true);
   if (!SendSnapshots()) return Halt();
   // The launcher waits for the final result: an evaluator that missed a snapshot gets it again.
-  while (core_.unacknowledged_snapshots() > 0 && evaluator_seen_ && !StopRequested() &&
-         !context_.stop.load()) {
+  TakeControl();
+  while (core_.AwaitsFinalAcknowledgments(evaluator_seen_)) {
     MaybePublishStats(/*force=*/false);
     TakeResults(kPollInterval);
     RepublishUnacknowledged();
+    TakeControl();
   }
   WriteCheckpoint();
   MaybePublishStats(/*force=*/true);
-  spdlog::info("learner: done, {} updates ({} batches rejected)", core_.done(), rejected_);
+  spdlog::info("learner: done, {} updates ({} batches rejected)", core_.done(), core_.rejected());
 }
 
-bool LearnerService::StopRequested() {
+void LearnerService::TakeControl() {
+  if (context_.stop.load()) core_.Suspend(Clock::now(), /*by_host=*/true);
   while (std::optional<wire::Received<msg::Control>> control = control_.Poll()) {
     switch (control->message.command()) {
       case msg::Control::COMMAND_STOP:
         spdlog::info("learner: STOP from {} ({})", control->sender, control->message.reason());
-        stop_received_ = true;
+        core_.Stop();
         break;
       case msg::Control::COMMAND_CHECKPOINT:
         WriteCheckpoint();
@@ -151,20 +124,20 @@ bool LearnerService::StopRequested() {
       case msg::Control::COMMAND_SUSPEND:
         spdlog::info("learner: SUSPEND from {} ({}): cutting the run after the next update",
                      control->sender, control->message.reason());
-        suspend_requested_ = true;
+        core_.Suspend(Clock::now(), /*by_host=*/false);
         break;
       default:
         break;
     }
   }
-  return stop_received_;
 }
 
 bool LearnerService::WaitForReader(const char* topic, const std::function<int()>& matched) {
   const auto start = Clock::now();
   auto last_log = start;
   while (matched() < 1) {
-    if (StopRequested() || SuspendRequested()) return false;
+    TakeControl();
+    if (core_.stopped() || core_.suspended()) return false;
     const auto now = Clock::now();
     if (now - start > kMatchTimeout)
       throw std::runtime_error(std::string("learner: no reader matched on ") + topic + " within " +
@@ -180,23 +153,18 @@ bool LearnerService::WaitForReader(const char* topic, const std::function<int()>
 }
 
 void LearnerService::Halt() {
-  if (CutRequested()) return Cut();
+  if (core_.cut_requested()) return Cut();
   WriteCheckpoint();
 }
 
-void LearnerService::Publish(const msg::SampleRequest& request) {
-  requests_.Publish(request);
-  ++requests_sent_;
-}
-
-void LearnerService::ResendOutstandingRequests() {
+void LearnerService::ResendOutstandingRequests(int replay_readers) {
   if (!requests_matched_) return;
-  const std::vector<msg::SampleRequest> again = core_.RequestsToResend(Clock::now());
-  for (const msg::SampleRequest& request : again) Publish(request);
-  requests_resent_ += again.size();
+  const std::vector<msg::SampleRequest> again =
+      core_.RequestsToResend(Clock::now(), replay_readers);
+  for (const msg::SampleRequest& request : again) requests_.Publish(request);
   if (!again.empty())
-    spdlog::info("learner: no batch for {} s; asked again for {} outstanding requests from {}",
-                 LearnerCore::kRequestResend.count(), again.size(), core_.done() + 1);
+    spdlog::info("learner: asked again for {} outstanding requests from {} ({} replay readers)",
+                 again.size(), core_.done() + 1, replay_readers);
 }
 
 void LearnerService::Apply(const msg::SampleBatch& batch) {
@@ -205,29 +173,28 @@ void LearnerService::Apply(const msg::SampleBatch& batch) {
     const BatchView view =
         ViewSampleBatch(batch, backend_->params().obs_dim, backend_->params().act_dim, batch_size_);
     diagnostics_.Add(backend_->Update(view));
-    ++applied_;
-    consecutive_rejections_ = 0;
+    core_.CountTrained();
   } catch (const BatchError& error) {
-    ++rejected_;
-    if (++consecutive_rejections_ > kMaxConsecutiveRejections)
-      throw std::runtime_error("learner: " + std::to_string(consecutive_rejections_) +
+    core_.CountRejected();
+    if (core_.consecutive_rejections() > kMaxConsecutiveRejections)
+      throw std::runtime_error("learner: " + std::to_string(core_.consecutive_rejections()) +
                                " rejected batches in a row, the last for index " +
                                std::to_string(k) + ": " + error.what());
     spdlog::error("learner: rejected the batch for index {} (no update applied): {}", k,
                   error.what());
   }
   const LearnerCore::AfterIndex after = core_.FinishIndex(batch.env_steps(), Clock::now());
-  if (after.request) Publish(*after.request);
+  if (after.request) requests_.Publish(*after.request);
   for (uint64_t step : after.evaluations) QueueSnapshot(step, /*final=*/false);
   if (!SendSnapshots()) {
     // Stopped: the loop writes the checkpoint once the batches that arrived are applied.
-    if (CutRequested()) Cut();
+    if (core_.cut_requested()) Cut();
     return;
   }
   if (after.checkpoint) WriteCheckpoint();
-  StopRequested();
+  TakeControl();
   // The cut: weights version k are not out, so in lockstep neither actor nor replay can move.
-  if (SuspendRequested() && core_.CutsAfterIndex()) return Cut();
+  if (core_.CutsAfterIndex()) return Cut();
   if (after.weights) PublishWeights();
 }
 
@@ -277,19 +244,14 @@ void LearnerService::RepublishUnacknowledged() {
   if (core_.unacknowledged_snapshots() == 0 || snapshots_.MatchedReaders() < 1) return;
   for (const msg::EvalSnapshot* snapshot : core_.TakeSnapshotsToResend(Clock::now())) {
     snapshots_.Publish(*snapshot);
-    ++snapshots_republished_;
     spdlog::info("learner: snapshot at env step {} (update {}) published again: not evaluated yet",
                  snapshot->env_step(), snapshot->update());
   }
 }
 
 void LearnerService::Cut() {
-  cut_ = true;
-  // The curve up to the cut is written before the roles stop (an evaluator that goes first
-  // leaves its snapshots to the checkpoint).
-  const auto deadline = Clock::now() + kCutAckWait;
-  while (core_.unacknowledged_snapshots() > 0 && results_.MatchedWriters() > 0 &&
-         Clock::now() < deadline) {
+  core_.BeginCut(Clock::now());
+  while (core_.AwaitsCutAcknowledgments(Clock::now(), results_.MatchedWriters() > 0)) {
     MaybePublishStats(/*force=*/false);
     TakeResults(kPollInterval);
     RepublishUnacknowledged();
@@ -318,23 +280,14 @@ void LearnerService::MaybePublishStats(bool force) {
   msg::Stats stats;
   stats.set_role(RoleName::Learner().str());
   stats.set_wall_time_s(Seconds(now - started_));
+  core_.AddStats(stats);
   auto& values = *stats.mutable_values();
-  values[stats::kUpdates] = static_cast<double>(core_.done());
-  values["applied_updates"] = static_cast<double>(applied_);
-  values[stats::kTotalUpdates] = static_cast<double>(core_.total_updates());
-  values[stats::kUpdatesPerS] = interval > 0 ? (applied_ - applied_at_last_stats_) / interval : 0;
+  values[stats::kUpdatesPerS] =
+      interval > 0 ? (core_.trained() - applied_at_last_stats_) / interval : 0;
   values[stats::kWaitFrac] = interval > 0 ? Seconds(waiting_) / interval : 0;
-  values[stats::kEnvSteps] = static_cast<double>(core_.env_steps());
   values[stats::kWeightsVersion] = static_cast<double>(weights_version_);
-  values["requests_sent"] = static_cast<double>(requests_sent_);
-  values["pending_batches"] = static_cast<double>(core_.pending_batches());
-  values[stats::kRejectedBatches] = static_cast<double>(rejected_);
-  values[stats::kUnexpectedBatches] = static_cast<double>(core_.unexpected_batches());
   values["checkpoints"] = static_cast<double>(checkpoints_.written());
   values["checkpoint_failures"] = static_cast<double>(checkpoints_.failures());
-  values["unacknowledged_snapshots"] = static_cast<double>(core_.unacknowledged_snapshots());
-  values["snapshots_republished"] = static_cast<double>(snapshots_republished_);
-  values["requests_resent"] = static_cast<double>(requests_resent_);
   values["log_alpha"] = backend_->log_alpha();
   const wire::ReceiveStats& received = batches_.stats();
   values[stats::kBatchGaps] = static_cast<double>(received.gaps);
@@ -342,7 +295,7 @@ void LearnerService::MaybePublishStats(bool force) {
   diagnostics_.Flush(values);
   stats_.Publish(stats);
   last_stats_ = now;
-  applied_at_last_stats_ = applied_;
+  applied_at_last_stats_ = core_.trained();
   waiting_ = Clock::duration::zero();
 }
 

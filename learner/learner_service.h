@@ -34,9 +34,9 @@
 // Resume and faults (deploy/run_folder.h "resume state"):
 // - The cut. Control SUSPEND or ctx.stop (a signal in process mode) asks for a consistent
 //   cut: after the next update k, before weights version k are published, the learner waits
-//   (at most kCutAckWait, while an evaluator is there) until its snapshots are evaluated,
-//   writes checkpoint k, publishes Control CUT{update k} and returns. In lockstep nothing
-//   moves then: the replay has served exactly k requests and holds ls + k transitions, and
+//   (at most LearnerCore::kCutAckWait, while an evaluator is there) until its snapshots are
+//   evaluated, writes checkpoint k, publishes Control CUT{update k} and returns. In lockstep
+//   nothing moves then: the replay has served exactly k requests and holds ls + k transitions, and
 //   the actor has sent them all and waits for version k; each writes its state on CUT. When
 //   no update comes, it cuts where it is: after LearnerCore::kCutIdle once the replay's reader is
 //   gone (stopped by the same signal), else after LearnerCore::kCutIdleMax.
@@ -51,9 +51,9 @@
 //   done are published when the rule above says so. The first requests, done + 1 ..
 //   done + prefetch, and all later ones are marked repeat (replay/replay_core.h): a replay
 //   that served them already serves them again.
-// - Outstanding requests are sent again, marked repeat, when no batch came for
-//   LearnerCore::kRequestResend (a restarted replay lost them; a replay that has them pending
-//   ignores the repeat).
+// - Outstanding requests are sent again, marked repeat, as soon as a new reader appears on
+//   `sample_requests` (a restarted replay lost them), and when no batch came for
+//   LearnerCore::kRequestResend (a replay that has them pending ignores the repeat).
 //
 // Checkpoints go to <run_dir>/checkpoints/learner-<k>.ckpt (k = indices done in this run).
 //
@@ -90,7 +90,6 @@ class LearnerService {
   static constexpr int kMaxConsecutiveRejections = 16;
   // How long the first publish on a data topic waits for its reader to match.
   static constexpr std::chrono::seconds kMatchTimeout{60};
-  static constexpr std::chrono::seconds kCutAckWait{30};
 
   // Builds the backend (from the newest checkpoint when restoring, else from sac.warm_start
   // when set) and the endpoints. Throws std::invalid_argument on a bad configuration
@@ -105,18 +104,14 @@ class LearnerService {
  private:
   using Clock = std::chrono::steady_clock;
 
-  // Handles control messages; true once a Control STOP arrived.
-  bool StopRequested();
-  // Control SUSPEND or ctx.stop.
-  bool SuspendRequested() const { return suspend_requested_ || context_.stop.load(); }
-  // A suspend asked for and no STOP: the run ends at a cut.
-  bool CutRequested() const { return SuspendRequested() && !stop_received_; }
+  // Hands the control messages and the host's stop signal to the core (STOP, SUSPEND) and
+  // writes a checkpoint on Control CHECKPOINT.
+  void TakeControl();
   // Waits until `matched()` is at least 1; false when stopped or suspended while waiting.
   bool WaitForReader(const char* topic, const std::function<int()>& matched);
   // Stopped or suspended while waiting for a reader: the cut when one was asked for, else the
   // checkpoint. Run returns after it.
   void Halt();
-  void Publish(const msg::SampleRequest& request);
   // Trains on the batch for index k = core_.done() (or rejects it) and does what follows it;
   // cuts the run instead of publishing weights k when a suspend is asked for.
   void Apply(const msg::SampleBatch& batch);
@@ -131,7 +126,8 @@ class LearnerService {
   // Takes evaluation results (acknowledgments), waiting at most `timeout`.
   void TakeResults(std::chrono::milliseconds timeout);
   void RepublishUnacknowledged();
-  void ResendOutstandingRequests();
+  // `replay_readers`: the readers matched on sample_requests now.
+  void ResendOutstandingRequests(int replay_readers);
   // The cut: acknowledgments, checkpoint, Control CUT.
   void Cut();
   void WriteCheckpoint(bool force = false);
@@ -155,13 +151,8 @@ class LearnerService {
   CheckpointWriter checkpoints_;
 
   bool evaluator_seen_ = false;
-  bool suspend_requested_ = false;
-  bool cut_ = false;
-  bool stop_received_ = false;
   bool requests_matched_ = false;
   bool snapshots_matched_ = false;
-  uint64_t applied_ = 0;  // indices done with a gradient step (not rejected)
-  int consecutive_rejections_ = 0;
   std::optional<msg::PolicyWeights> exported_;
 
   // Stats.
@@ -169,11 +160,7 @@ class LearnerService {
   Clock::time_point last_stats_;
   uint64_t applied_at_last_stats_ = 0;
   Clock::duration waiting_{0};
-  uint64_t requests_sent_ = 0;
-  uint64_t rejected_ = 0;
   uint64_t weights_version_ = 0;
-  uint64_t snapshots_republished_ = 0;
-  uint64_t requests_resent_ = 0;
   DiagnosticsAggregator diagnostics_;
 };
 

@@ -1,5 +1,6 @@
 // The learner's decisions without the wire: the request window, the order batches are applied
-// in, what follows each index, the snapshots awaiting the evaluator, and the cut's timing.
+// in, what follows each index, requests and snapshots sent again, and how a run ends (stop,
+// cut, the waits for the evaluator).
 
 #include "learner/learner_core.h"
 
@@ -161,12 +162,37 @@ TEST(LearnerCoreTest, OutstandingRequestsAreAskedAgainAfterSilenceMarkedRepeat) 
   core.Start(start);
   core.OpenWindow(start);
   ASSERT_TRUE(core.Receive(Batch(2, 12), start + seconds(1)));
-  EXPECT_TRUE(core.RequestsToResend(start + seconds(5)).empty()) << "a batch came 4 s ago";
-  const std::vector<msg::SampleRequest> again = core.RequestsToResend(start + seconds(6));
+  EXPECT_TRUE(core.RequestsToResend(start + seconds(5), /*replay_readers=*/1).empty())
+      << "a batch came 4 s ago";
+  const std::vector<msg::SampleRequest> again = core.RequestsToResend(start + seconds(6), 1);
   EXPECT_EQ(Indices(again), (std::vector<uint64_t>{1, 3})) << "2 arrived and waits for 1";
   EXPECT_TRUE(again[0].repeat());
-  EXPECT_TRUE(core.RequestsToResend(start + seconds(10)).empty()) << "asked again 4 s ago";
-  EXPECT_EQ(Indices(core.RequestsToResend(start + seconds(11))), (std::vector<uint64_t>{1, 3}));
+  EXPECT_TRUE(core.RequestsToResend(start + seconds(10), 1).empty()) << "asked again 4 s ago";
+  EXPECT_EQ(Indices(core.RequestsToResend(start + seconds(11), 1)), (std::vector<uint64_t>{1, 3}));
+  EXPECT_EQ(core.requests_resent(), 4u);
+  EXPECT_EQ(core.requests_sent(), 3u + 4u);
+}
+
+TEST(LearnerCoreTest, ANewReplayReaderGetsEveryOutstandingRequestAtOnce) {
+  LearnerCore core(MakeConfig(), /*repeat_requests=*/false);
+  const Clock::time_point start{};
+  core.Start(start);
+  core.OpenWindow(start);
+  EXPECT_TRUE(core.RequestsToResend(start, /*replay_readers=*/1).empty());
+  ASSERT_TRUE(core.Receive(Batch(1, 11), start + milliseconds(100)));
+  // The killed replay's reader is still matched (its lease runs) when the new one appears.
+  const std::vector<msg::SampleRequest> again =
+      core.RequestsToResend(start + milliseconds(200), /*replay_readers=*/2);
+  EXPECT_EQ(Indices(again), (std::vector<uint64_t>{2, 3})) << "1 was answered";
+  EXPECT_TRUE(again[0].repeat());
+  EXPECT_TRUE(core.RequestsToResend(start + milliseconds(300), 2).empty()) << "asked already";
+  EXPECT_TRUE(core.RequestsToResend(start + milliseconds(400), 1).empty()) << "the old one left";
+  EXPECT_TRUE(core.RequestsToResend(start + milliseconds(5150), 1).empty())
+      << "the silence counts from the resend, not from the last batch";
+  EXPECT_EQ(Indices(core.RequestsToResend(start + seconds(6), 1)), (std::vector<uint64_t>{2, 3}));
+  // Its lease ran out before the new replay came: 0, then 1.
+  EXPECT_TRUE(core.RequestsToResend(start + seconds(7), 0).empty());
+  EXPECT_EQ(Indices(core.RequestsToResend(start + seconds(8), 1)), (std::vector<uint64_t>{2, 3}));
 }
 
 TEST(LearnerCoreTest, SnapshotsGoOutOnceThenAgainEveryResendUntilAcknowledged) {
@@ -201,8 +227,9 @@ TEST(LearnerCoreTest, ASuspendedCoreCutsAfterIdleShortOnceTheReplayIsGoneElseLon
   core.OpenWindow(start);
   EXPECT_FALSE(core.IdleLongEnoughToCut(start + seconds(100), /*replay_reader_gone=*/true))
       << "not suspended";
-  core.MarkSuspended(start + seconds(10));
-  core.MarkSuspended(start + seconds(20));  // the first time counts
+  EXPECT_FALSE(core.CutsAfterIndex()) << "not suspended";
+  core.Suspend(start + seconds(10), /*by_host=*/false);
+  core.Suspend(start + seconds(20), /*by_host=*/true);  // the first time counts
   EXPECT_FALSE(core.IdleLongEnoughToCut(start + milliseconds(10900), true));
   EXPECT_TRUE(core.IdleLongEnoughToCut(start + seconds(11), true));
   EXPECT_FALSE(core.IdleLongEnoughToCut(start + seconds(39), false));
@@ -210,6 +237,76 @@ TEST(LearnerCoreTest, ASuspendedCoreCutsAfterIdleShortOnceTheReplayIsGoneElseLon
   ASSERT_TRUE(core.Receive(Batch(1, 11), start + seconds(50)));  // a batch restarts the wait
   EXPECT_FALSE(core.IdleLongEnoughToCut(start + milliseconds(50500), true));
   EXPECT_TRUE(core.CutsAfterIndex());
+}
+
+TEST(LearnerCoreTest, AStopEndsAtACheckpointASuspendWithoutStopAtACut) {
+  LearnerCore stopped(MakeConfig(), /*repeat_requests=*/false);
+  stopped.Stop();
+  EXPECT_TRUE(stopped.stopped());
+  EXPECT_FALSE(stopped.cut_requested());
+  stopped.Suspend({}, /*by_host=*/true);
+  EXPECT_FALSE(stopped.cut_requested()) << "a STOP ends the run where it is";
+
+  LearnerCore suspended(MakeConfig(), /*repeat_requests=*/false);
+  EXPECT_FALSE(suspended.suspended());
+  suspended.Suspend({}, /*by_host=*/false);
+  EXPECT_TRUE(suspended.cut_requested());
+  EXPECT_FALSE(suspended.cut());
+  suspended.BeginCut({});
+  EXPECT_TRUE(suspended.cut());
+}
+
+// A core with U = 30 and the evaluation snapshot at step 10 sent, not acknowledged.
+LearnerCore CoreOwingOneSnapshot() {
+  LearnerCore core(MakeConfig(), /*repeat_requests=*/false);
+  msg::EvalSnapshot snapshot;
+  snapshot.set_env_step(10);
+  core.QueueSnapshot(snapshot);
+  core.TakeQueuedSnapshots({});
+  return core;
+}
+
+TEST(LearnerCoreTest, ACutWaitsForAMatchedEvaluatorAtMostCutAckWait) {
+  const Clock::time_point start{};
+  LearnerCore core = CoreOwingOneSnapshot();
+  core.Suspend(start, /*by_host=*/false);
+  core.BeginCut(start + seconds(1));
+  EXPECT_TRUE(core.AwaitsCutAcknowledgments(start + seconds(2), /*evaluator_matched=*/true));
+  EXPECT_FALSE(core.AwaitsCutAcknowledgments(start + seconds(2), /*evaluator_matched=*/false))
+      << "an evaluator that went first leaves its snapshots to the checkpoint";
+  EXPECT_FALSE(core.AwaitsCutAcknowledgments(start + seconds(1) + LearnerCore::kCutAckWait, true));
+  msg::EvalResult result;
+  result.set_env_step(10);
+  core.Acknowledge(result);
+  EXPECT_FALSE(core.AwaitsCutAcknowledgments(start + seconds(2), true)) << "nothing owed";
+}
+
+TEST(LearnerCoreTest, TheFinalWaitForTheEvaluatorEndsOnStopOrTheHostSignalNotOnSuspend) {
+  LearnerCore core = CoreOwingOneSnapshot();
+  EXPECT_FALSE(core.AwaitsFinalAcknowledgments(/*evaluator_seen=*/false)) << "none to wait for";
+  EXPECT_TRUE(core.AwaitsFinalAcknowledgments(/*evaluator_seen=*/true));
+  core.Suspend({}, /*by_host=*/false);
+  EXPECT_TRUE(core.AwaitsFinalAcknowledgments(true)) << "Control SUSPEND: the result is near";
+  core.Suspend({}, /*by_host=*/true);
+  EXPECT_FALSE(core.AwaitsFinalAcknowledgments(true));
+
+  LearnerCore stopped = CoreOwingOneSnapshot();
+  stopped.Stop();
+  EXPECT_FALSE(stopped.AwaitsFinalAcknowledgments(true));
+}
+
+TEST(LearnerCoreTest, CountsTrainedAndRejectedIndicesAndRejectionsInARow) {
+  LearnerCore core(MakeConfig(), /*repeat_requests=*/false);
+  core.Restore(/*done=*/5, /*env_steps=*/15, {});
+  EXPECT_EQ(core.trained(), 5u) << "a checkpoint's indices count as trained";
+  core.CountRejected();
+  core.CountRejected();
+  EXPECT_EQ(core.consecutive_rejections(), 2u);
+  core.CountTrained();
+  core.CountRejected();
+  EXPECT_EQ(core.consecutive_rejections(), 1u);
+  EXPECT_EQ(core.rejected(), 3u);
+  EXPECT_EQ(core.trained(), 6u);
 }
 
 }  // namespace
