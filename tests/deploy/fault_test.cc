@@ -25,6 +25,7 @@
 #include "deploy/launcher.h"
 #include "proto/wire/pubsub.h"
 #include "proto/wire/topics.h"
+#include "replay/snapshot.h"
 #include "tests/deploy/run_test_util.h"
 
 namespace unthrottle::deploy {
@@ -165,9 +166,11 @@ double ReportProgressAfterKill(const StatsWatch& watch, const std::string& role,
 // Runs `options` on a thread; once `steps` were collected, sends `signal` to the role process
 // `executable` (with `arguments` among its arguments) and sets `signalled_at`. Returns the
 // outcome.
+// Signals the role once `steps` are collected and `ready` holds.
 RunOutcome RunAndSignal(LaunchOptions options, const std::string& executable, int signal,
                         uint64_t steps, Clock::time_point* signalled_at = nullptr,
-                        const std::vector<std::string>& arguments = {}) {
+                        const std::vector<std::string>& arguments = {},
+                        const std::function<bool()>& ready = [] { return true; }) {
   std::atomic<uint64_t> collected{0};
   options.on_progress = [&](const RunProgress& progress) { collected = progress.env_steps; };
   RunOutcome outcome;
@@ -182,7 +185,7 @@ RunOutcome RunAndSignal(LaunchOptions options, const std::string& executable, in
   const auto deadline = Clock::now() + std::chrono::seconds(120);
   pid_t victim = -1;
   while (Clock::now() < deadline && !error) {
-    if (collected >= steps &&
+    if (collected >= steps && ready() &&
         (victim = testing::FindRole(options.run_dir, executable, arguments)) > 0)
       break;
     std::this_thread::sleep_for(std::chrono::milliseconds(5));
@@ -313,7 +316,12 @@ TEST(Faults, KilledReplayIsRestartedFromItsSnapshotAndNoAcknowledgedTransitionIs
   options.config.mutable_replay()->set_snapshot_every_s(0.5);
   StatsWatch watch(options.config.run_id());
   Clock::time_point killed;
-  const RunOutcome outcome = RunAndSignal(options, "unthrottle-replay", SIGKILL, 900, &killed);
+  // A run that starts fast collects 900 steps before the replay's first snapshot is written.
+  const auto snapshot_written = [&] {
+    return !replay::CompleteSnapshots(replay::SnapshotsDir(options.run_dir)).empty();
+  };
+  const RunOutcome outcome = RunAndSignal(options, "unthrottle-replay", SIGKILL, 900, &killed,
+                                          /*arguments=*/{}, snapshot_written);
   ASSERT_TRUE(outcome.completed);
   // The recovery: a new replay from its snapshot, the actors' resends, the learner's requests
   // asked again (LearnerCore::kRequestResend).
