@@ -2,14 +2,20 @@
 // and the driving network sizes and each arm, on random batches (pre-generated, so only the
 // updates are timed). Prints the BLAS the process really uses beside the figures.
 //
-//   unthrottle-bench-update [--backend torch|eigen|both] [--seconds 5] [--threads 1,2]
-//                           [--sizes toy,driving] [--arms baseline,gated,ungated]
+//   unthrottle-bench-update [--backend torch|eigen|both] [--seconds 5] [--round 0.25]
+//                           [--threads 1,2] [--sizes toy,driving] [--arms baseline,gated,ungated]
+//
+// Within a case (a size and an arm), every backend and thread count is measured in the same
+// interleaved rounds of --round seconds (1 2 2 1 1 2 ...), --seconds in all each: a
+// neighbour on a shared machine that takes a core for a few seconds slows every contender's
+// rounds alike, and the medians and the per-round ratios (speed-ups, eigen/torch) keep the
+// comparison. On a quiet machine the median round is the steady rate of one long run.
 //
 // updates/cpu-s divides by the timing thread's CPU time: with one thread it is the figure to
 // compare on a shared machine, where wall-clock rates also measure the neighbours. With
-// "both" (the default) each case runs on LibTorch and then on Eigen, back to back so that the
-// two see the same neighbours, and the table gives eigen/torch, the ratio of updates/cpu-s
-// (of wall-clock updates/s for rows with more than one thread).
+// "both" (the default) each case runs on LibTorch and on Eigen, and the table gives
+// eigen/torch, the ratio of updates/cpu-s (of wall-clock updates/s, round by round, for rows
+// with more than one thread).
 //
 // The floor: the multiply-accumulates of one update's dense layers (UpdateMacs) at the rate
 // the Eigen backend's products reach at the same layer shapes on one thread, i.e. the
@@ -23,7 +29,9 @@
 #include <Eigen/Core>
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -156,17 +164,82 @@ double GemmMacsPerSecond(const Size& size, double seconds) {
   return rounds * macs_per_round / elapsed;
 }
 
-struct Result {
-  double updates_per_s;  // wall clock
-  // CPU time: this thread's on one thread (robust to a shared, busy machine), the process's
-  // on more.
-  double updates_per_cpu_s;
-  double ms_per_update;
-  double mask_frac;
+// One backend on one thread count in a case: its learner and what its rounds measured.
+struct Contender {
+  std::string backend;
+  int threads;
+  std::unique_ptr<LearnerBackend> learner;
+  std::vector<double> round_rates;  // wall-clock updates/s of each round, in round order
+  int updates = 0;                  // timed updates over all rounds
+  double cpu_s = 0;                 // their CPU time (see CpuSecondsOf)
+  double mask_frac = 0;             // summed over the timed updates
 };
 
-Result Measure(const std::string& backend, int threads, const Size& size, const Arm& arm,
-               double seconds) {
+// CPU time of the timing thread for one thread (robust to a shared, busy machine), of the
+// whole process on more (its other threads are the backend's; this benchmark runs nothing
+// else while a round is timed).
+double CpuSecondsOf(const Contender& contender) {
+  return contender.threads > 1 ? ProcessCpuSeconds() : ThreadCpuSeconds();
+}
+
+// Median and quartiles (linear interpolation between order statistics) of `values`.
+struct Spread {
+  double median = 0, q1 = 0, q3 = 0;
+};
+Spread Quartiles(std::vector<double> values) {
+  if (values.empty()) return {};
+  std::sort(values.begin(), values.end());
+  const auto at = [&values](double fraction) {
+    const double position = fraction * static_cast<double>(values.size() - 1);
+    const size_t below = static_cast<size_t>(position);
+    const size_t above = std::min(below + 1, values.size() - 1);
+    return values[below] +
+           (position - static_cast<double>(below)) * (values[above] - values[below]);
+  };
+  return {at(0.5), at(0.25), at(0.75)};
+}
+
+// How the contenders of a case share the clock: after kWarmupUpdates each, `rounds` rounds in
+// which every contender runs for round_s of wall clock, the order reversed every other round
+// (A B, B A, A B, ...) so that a neighbour's load that rises or falls over a few rounds
+// weighs on all of them alike. Each round starts with one untimed update (the caches then
+// hold this learner's data and its pool is awake), so that on a quiet machine a round's rate
+// is the steady rate a single long run measures.
+constexpr int kWarmupUpdates = 200;
+
+void MeasureInterleaved(std::vector<Contender>& contenders, const Size& size,
+                        const std::vector<Batch>& batches, int rounds, double round_s) {
+  const auto view = [&](int i) {
+    return batches[static_cast<size_t>(i) % batches.size()].view(size.batch);
+  };
+  for (Contender& contender : contenders)
+    for (int i = 0; i < kWarmupUpdates; ++i) contender.learner->Update(view(i));
+  using Clock = std::chrono::steady_clock;
+  for (int round = 0; round < rounds; ++round) {
+    for (size_t position = 0; position < contenders.size(); ++position) {
+      Contender& contender =
+          contenders[round % 2 == 0 ? position : contenders.size() - 1 - position];
+      contender.learner->Update(view(contender.updates));
+      const auto start = Clock::now();
+      const double cpu_start = CpuSecondsOf(contender);
+      int updates = 0;
+      double elapsed = 0;
+      while (elapsed < round_s) {
+        const UpdateDiagnostics report =
+            contender.learner->Update(view(contender.updates + updates));
+        if (report.bypass) contender.mask_frac += report.dims[0].mask_frac;
+        ++updates;
+        elapsed = std::chrono::duration<double>(Clock::now() - start).count();
+      }
+      contender.cpu_s += CpuSecondsOf(contender) - cpu_start;
+      contender.updates += updates;
+      contender.round_rates.push_back(updates / elapsed);
+    }
+  }
+}
+
+std::unique_ptr<LearnerBackend> MakeLearner(const std::string& backend, int threads,
+                                            const Size& size, const Arm& arm) {
   config::SacConfig sac;
   sac.set_backend(backend);
   sac.set_num_threads(threads);
@@ -175,28 +248,15 @@ Result Measure(const std::string& backend, int threads, const Size& size, const 
   sac.set_bypass_off(arm.bypass_off);
   sac.set_a_on(arm.a_on);
   sac.set_delta(arm.delta);
-  auto learner = MakeLearnerBackend(size.obs_dim, size.act_dim, sac, /*run_seed=*/1);
-  Rng rng(2);
-  std::vector<Batch> batches;
-  for (int i = 0; i < 16; ++i) batches.push_back(RandomBatch(rng, size));
+  return MakeLearnerBackend(size.obs_dim, size.act_dim, sac, /*run_seed=*/1);
+}
 
-  using Clock = std::chrono::steady_clock;
-  for (int i = 0; i < 200; ++i) learner->Update(batches[i % batches.size()].view(size.batch));
-  const auto cpu_seconds = threads > 1 ? ProcessCpuSeconds : ThreadCpuSeconds;
-  const auto start = Clock::now();
-  const double cpu_start = cpu_seconds();
-  int updates = 0;
-  double mask_frac = 0;
-  double elapsed = 0;
-  while (elapsed < seconds) {
-    const UpdateDiagnostics report =
-        learner->Update(batches[updates % batches.size()].view(size.batch));
-    if (report.bypass) mask_frac += report.dims[0].mask_frac;
-    ++updates;
-    elapsed = std::chrono::duration<double>(Clock::now() - start).count();
-  }
-  const double cpu = cpu_seconds() - cpu_start;
-  return {updates / elapsed, updates / cpu, 1e3 * elapsed / updates, mask_frac / updates};
+// Round by round, a's rate over b's (two contenders of one case, measured in the same rounds).
+std::vector<double> RoundRatios(const Contender& a, const Contender& b) {
+  std::vector<double> ratios;
+  for (size_t r = 0; r < a.round_rates.size(); ++r)
+    ratios.push_back(a.round_rates[r] / b.round_rates[r]);
+  return ratios;
 }
 
 // The entries of `all` named in `names`, in the order of `names` (CLI11 has checked them).
@@ -216,12 +276,17 @@ int main(int argc, char** argv) {
   using namespace unthrottle::learner;
   CLI::App app{"Learner updates per second, per network size and arm"};
   std::string backend = "both";
-  double seconds = 5;
+  double seconds = 5, round_s = 0.25;
   std::vector<int> thread_counts = {1, 2};
   app.add_option("--backend", backend, "learner backend (sac.backend), or both side by side")
       ->check(CLI::IsMember({"torch", "eigen", "both"}));
-  app.add_option("--seconds", seconds, "timed seconds per case (after 200 warm-up updates)");
-  app.add_option("--threads", thread_counts, "sac.num_threads values, each a row")->delimiter(',');
+  app.add_option("--seconds", seconds,
+                 "timed seconds per backend and thread count in a case, in interleaved rounds")
+      ->check(CLI::PositiveNumber);
+  app.add_option("--round", round_s, "seconds of one round")->check(CLI::PositiveNumber);
+  app.add_option("--threads", thread_counts, "sac.num_threads values, each a row")
+      ->delimiter(',')
+      ->check(CLI::Range(1, 64));
   std::vector<std::string> size_names = {"toy", "driving"};
   std::vector<std::string> arm_names = {"baseline", "gated", "ungated"};
   app.add_option("--sizes", size_names, "network sizes to run, in this order")
@@ -234,6 +299,8 @@ int main(int argc, char** argv) {
   const bool both = backend == "both";
   const std::vector<std::string> backends =
       both ? std::vector<std::string>{"torch", "eigen"} : std::vector<std::string>{backend};
+  const int rounds = std::max(1, static_cast<int>(std::lround(seconds / round_s)));
+  const bool has_single = std::count(thread_counts.begin(), thread_counts.end(), 1) > 0;
 
   const std::vector<Size> all_sizes = {{"toy", 2, 1, {64, 64}, 256},
                                        {"driving", 259, 2, {256, 256}, 256}};
@@ -243,41 +310,61 @@ int main(int argc, char** argv) {
   const std::vector<Arm> arms = Pick(all_arms, arm_names);
   std::vector<std::string> rows;
   std::vector<std::string> floors;
-  // The eigen backend's wall-clock rate per size, arm and thread count, and its one-thread floor.
-  struct Scaling {
-    std::string size, arm;
+  // Every case's contenders (their learners released) and the eigen backend's one-thread floor.
+  struct Case {
+    const Size* size;
+    const Arm* arm;
     double floor;
-    std::vector<std::pair<int, double>> rates;
+    std::vector<Contender> contenders;
+    const Contender& Get(const std::string& name, int threads) const {
+      return *std::find_if(contenders.begin(), contenders.end(), [&](const Contender& c) {
+        return c.backend == name && c.threads == threads;
+      });
+    }
   };
-  std::vector<Scaling> scaling;
+  std::vector<Case> cases;
   try {
     for (const Size& size : sizes) {
       const double gemm = GemmMacsPerSecond(size, seconds);
+      unthrottle::Rng rng(2);
+      std::vector<Batch> batches;
+      for (int i = 0; i < 16; ++i) batches.push_back(RandomBatch(rng, size));
       for (const Arm& arm : arms) {
         const double macs = UpdateMacs(size, arm);
         const double floor = gemm / macs;
         floors.push_back(fmt::format("{:<8} {:<9} {:>12.3f} {:>12.2f} {:>12.1f}", size.name,
                                      arm.name, macs / 1e6, gemm / 1e9, floor));
-        if (backends.back() == "eigen") scaling.push_back({size.name, arm.name, floor, {}});
-        for (int threads : thread_counts) {
-          std::vector<Result> results;
+        Case& measured = cases.emplace_back(Case{&size, &arm, floor, {}});
+        for (int threads : thread_counts)
           for (const std::string& name : backends)
-            results.push_back(Measure(name, threads, size, arm, seconds));
+            measured.contenders.push_back(
+                {name, threads, MakeLearner(name, threads, size, arm), {}, 0, 0, 0});
+        MeasureInterleaved(measured.contenders, size, batches, rounds, round_s);
+        for (Contender& contender : measured.contenders) contender.learner.reset();
+        for (int threads : thread_counts) {
           std::string row = fmt::format(
               "{:<8} {:>4} {:>4} {:>10} {:>5} {:<9} {:>7}", size.name, size.obs_dim, size.act_dim,
               fmt::format("{}", fmt::join(size.hidden, "x")), size.batch, arm.name, threads);
-          for (const Result& result : results)
-            row += fmt::format(" {:>10.1f} {:>13.1f} {:>10.3f} {:>9.3f}", result.updates_per_s,
-                               result.updates_per_cpu_s, result.ms_per_update, result.mask_frac);
-          // The timing thread's CPU time leaves out LibTorch's other threads: with more than
-          // one, compare wall-clock rates.
-          const auto rate = [threads](const Result& result) {
-            return threads > 1 ? result.updates_per_s : result.updates_per_cpu_s;
-          };
-          if (both) row += fmt::format(" {:>11.2f}", rate(results[1]) / rate(results[0]));
+          for (const std::string& name : backends) {
+            const Contender& contender = measured.Get(name, threads);
+            const double rate = Quartiles(contender.round_rates).median;
+            row += fmt::format(" {:>10.1f} {:>13.1f} {:>10.3f} {:>9.3f}", rate,
+                               contender.updates / contender.cpu_s, 1e3 / rate,
+                               contender.mask_frac / contender.updates);
+          }
+          if (both) {
+            // The timing thread's CPU time leaves out LibTorch's other threads: with more than
+            // one, compare wall-clock rates, round by round.
+            const Contender& torch = measured.Get("torch", threads);
+            const Contender& eigen = measured.Get("eigen", threads);
+            row += fmt::format(" {:>11.2f}",
+                               threads > 1
+                                   ? Quartiles(RoundRatios(eigen, torch)).median
+                                   : (eigen.updates / eigen.cpu_s) / (torch.updates / torch.cpu_s));
+          }
           if (backends.back() == "eigen") {
-            row += fmt::format(" {:>11.2f}", results.back().updates_per_cpu_s / floor);
-            scaling.back().rates.emplace_back(threads, results.back().updates_per_s);
+            const Contender& eigen = measured.Get("eigen", threads);
+            row += fmt::format(" {:>11.2f}", eigen.updates / eigen.cpu_s / floor);
           }
           rows.push_back(row);
           std::fprintf(stderr, "%s\n", rows.back().c_str());
@@ -289,14 +376,21 @@ int main(int argc, char** argv) {
     return 1;
   }
   // After the backends ran, so that every library they load is mapped.
-  std::printf("backend: %s, %.1f s per case, %d cores\n%s\n\n", backend.c_str(), seconds,
-              unthrottle::MachineCores(), FormatBlasInfo(DescribeBlas()).c_str());
+  std::printf("backend: %s, %d cores\n%s\n\n", backend.c_str(), unthrottle::MachineCores(),
+              FormatBlasInfo(DescribeBlas()).c_str());
   std::printf(
       "floor: one update's dense-layer multiply-accumulates at the rate of the eigen backend's "
-      "products (learner/eigen/gemm.h), one thread\n%-8s %-9s %12s %12s %12s\n",
-      "size", "arm", "MMAC/update", "GEMM GMAC/s", "updates/s");
+      "products (learner/eigen/gemm.h), one thread, %.1f CPU-s per size\n"
+      "%-8s %-9s %12s %12s %12s\n",
+      seconds, "size", "arm", "MMAC/update", "GEMM GMAC/s", "updates/s");
   for (const auto& line : floors) std::printf("%s\n", line.c_str());
-  std::printf("\n");
+  std::printf(
+      "\nper case, every backend and thread count in %d interleaved rounds of %.2f s of wall "
+      "clock (the order reversed every other round; %d warm-up updates each, one untimed "
+      "update per round): updates/s is the median round's rate, updates/cpu-s all rounds' "
+      "updates over their CPU time (the timing thread's on one thread, the process's on "
+      "more), ms/update 1000 / updates/s\n",
+      rounds, round_s, kWarmupUpdates);
   std::string header = fmt::format("{:<8} {:>4} {:>4} {:>10} {:>5} {:<9} {:>7}", "size", "obs",
                                    "act", "hidden", "batch", "arm", "threads");
   std::string groups(header.size(), ' ');
@@ -311,23 +405,32 @@ int main(int argc, char** argv) {
   if (both) std::printf("%s\n", groups.c_str());
   std::printf("%s\n", header.c_str());
   for (const auto& row : rows) std::printf("%s\n", row.c_str());
-  if (!scaling.empty() && thread_counts.size() > 1) {
-    // Wall clock, so the machine should be otherwise idle; the floor of T threads is T times
-    // the one-thread floor (the GEMM rate measured above, on one core).
+  if (backends.back() == "eigen" && has_single && thread_counts.size() > 1) {
+    // The floor of T threads is T times the one-thread floor (the GEMM rate measured above,
+    // on one core).
     std::printf(
-        "\neigen on more threads (wall clock; floor x T = T times the one-thread floor)\n"
-        "%-8s %-9s %7s %10s %10s %9s %10s %11s\n",
-        "size", "arm", "threads", "updates/s", "1 thread", "speed-up", "floor x T", "rate/floor");
-    for (const Scaling& entry : scaling) {
-      const auto single = std::find_if(entry.rates.begin(), entry.rates.end(),
-                                       [](const auto& rate) { return rate.first == 1; });
-      if (single == entry.rates.end()) continue;
-      const double one = single->second;
-      for (const auto& [threads, rate] : entry.rates) {
+        "\neigen on more threads, wall clock: updates/s and 1 thread are medians of the rounds "
+        "above, with their quartiles q1-q3; speed-up is the median (q1-q3) of the per-round "
+        "ratios, each round's rate over the one-thread round beside it, so that a neighbour's "
+        "load that changes over seconds cancels; floor x T = T times the one-thread floor\n"
+        "%-8s %-9s %7s %10s %13s %10s %13s %9s %11s %10s %11s\n",
+        "size", "arm", "threads", "updates/s", "q1-q3", "1 thread", "q1-q3", "speed-up", "q1-q3",
+        "floor x T", "rate/floor");
+    const auto range = [](const Spread& spread, int digits) {
+      return fmt::format("{:.{}f}-{:.{}f}", spread.q1, digits, spread.q3, digits);
+    };
+    for (const Case& entry : cases) {
+      const Contender& single = entry.Get("eigen", 1);
+      const Spread one = Quartiles(single.round_rates);
+      for (int threads : thread_counts) {
         if (threads == 1) continue;
-        std::printf("%-8s %-9s %7d %10.1f %10.1f %8.2fx %10.1f %11.2f\n", entry.size.c_str(),
-                    entry.arm.c_str(), threads, rate, one, rate / one, threads * entry.floor,
-                    rate / (threads * entry.floor));
+        const Contender& contender = entry.Get("eigen", threads);
+        const Spread rate = Quartiles(contender.round_rates);
+        const Spread speed_up = Quartiles(RoundRatios(contender, single));
+        std::printf("%-8s %-9s %7d %10.1f %13s %10.1f %13s %8.2fx %11s %10.1f %11.2f\n",
+                    entry.size->name, entry.arm->name, threads, rate.median, range(rate, 0).c_str(),
+                    one.median, range(one, 0).c_str(), speed_up.median, range(speed_up, 2).c_str(),
+                    threads * entry.floor, rate.median / (threads * entry.floor));
       }
     }
   }
