@@ -5,17 +5,19 @@
 //   unthrottle-bench-update [--backend torch|eigen|both] [--seconds 5] [--round 0.25]
 //                           [--threads 1,2] [--sizes toy,driving] [--arms baseline,gated,ungated]
 //
-// Within a case (a size and an arm), every backend and thread count is measured in the same
-// interleaved rounds of --round seconds (1 2 2 1 1 2 ...), --seconds in all each: a
-// neighbour on a shared machine that takes a core for a few seconds slows every contender's
-// rounds alike, and the medians and the per-round ratios (speed-ups, eigen/torch) keep the
-// comparison. On a quiet machine the median round is the steady rate of one long run.
+// Every backend and thread count of a case (a size and an arm) runs in rounds of --round
+// seconds, --seconds in all; the eigen backend's thread counts share the rounds, interleaved
+// (1 2 2 1, 2 1 1 2, ...: see MeasureInterleaved): a neighbour on a shared machine that
+// takes a core for a few seconds slows both thread counts' rounds alike, and the medians and
+// the per-round speed-ups keep the comparison. On a quiet machine the median round is the
+// steady rate of one long run. LibTorch's thread count is the process's, so its thread
+// counts run one after the other.
 //
 // updates/cpu-s divides by the timing thread's CPU time: with one thread it is the figure to
 // compare on a shared machine, where wall-clock rates also measure the neighbours. With
-// "both" (the default) each case runs on LibTorch and on Eigen, and the table gives
-// eigen/torch, the ratio of updates/cpu-s (of wall-clock updates/s, round by round, for rows
-// with more than one thread).
+// "both" (the default) each case runs on LibTorch and then on Eigen, and the table gives
+// eigen/torch, the ratio of updates/cpu-s (of the median wall-clock updates/s for rows with
+// more than one thread).
 //
 // The floor: the multiply-accumulates of one update's dense layers (UpdateMacs) at the rate
 // the Eigen backend's products reach at the same layer shapes on one thread, i.e. the
@@ -32,6 +34,8 @@
 #include <cmath>
 #include <cstdio>
 #include <memory>
+#include <numeric>
+#include <random>
 #include <string>
 #include <vector>
 
@@ -200,11 +204,13 @@ Spread Quartiles(std::vector<double> values) {
 }
 
 // How the contenders of a case share the clock: after kWarmupUpdates each, `rounds` rounds in
-// which every contender runs for round_s of wall clock, the order reversed every other round
-// (A B, B A, A B, ...) so that a neighbour's load that rises or falls over a few rounds
-// weighs on all of them alike. Each round starts with one untimed update (the caches then
-// hold this learner's data and its pool is awake), so that on a quiet machine a round's rate
-// is the steady rate a single long run measures.
+// which every contender runs for round_s of wall clock. Rounds come in pairs, the second in
+// the reverse order of the first (A B, B A), so that a neighbour's load that rises or falls
+// over a few rounds weighs on all contenders alike; each pair's first order is drawn at
+// random (fixed seed), so that a neighbour with a period of its own (a progress line every
+// second) cannot keep hitting the same contender. Each round starts with one untimed update
+// (the caches then hold this learner's data and its pool is awake), so that on a quiet
+// machine a round's rate is the steady rate a single long run measures.
 constexpr int kWarmupUpdates = 200;
 
 void MeasureInterleaved(std::vector<Contender>& contenders, const Size& size,
@@ -215,10 +221,16 @@ void MeasureInterleaved(std::vector<Contender>& contenders, const Size& size,
   for (Contender& contender : contenders)
     for (int i = 0; i < kWarmupUpdates; ++i) contender.learner->Update(view(i));
   using Clock = std::chrono::steady_clock;
+  std::mt19937 order_rng(/*seed=*/3);
+  std::vector<size_t> order(contenders.size());
+  std::iota(order.begin(), order.end(), 0);
   for (int round = 0; round < rounds; ++round) {
-    for (size_t position = 0; position < contenders.size(); ++position) {
-      Contender& contender =
-          contenders[round % 2 == 0 ? position : contenders.size() - 1 - position];
+    if (round % 2 == 0)
+      std::shuffle(order.begin(), order.end(), order_rng);
+    else
+      std::reverse(order.begin(), order.end());
+    for (const size_t index : order) {
+      Contender& contender = contenders[index];
       contender.learner->Update(view(contender.updates));
       const auto start = Clock::now();
       const double cpu_start = CpuSecondsOf(contender);
@@ -335,12 +347,23 @@ int main(int argc, char** argv) {
         floors.push_back(fmt::format("{:<8} {:<9} {:>12.3f} {:>12.2f} {:>12.1f}", size.name,
                                      arm.name, macs / 1e6, gemm / 1e9, floor));
         Case& measured = cases.emplace_back(Case{&size, &arm, floor, {}});
-        for (int threads : thread_counts)
-          for (const std::string& name : backends)
-            measured.contenders.push_back(
-                {name, threads, MakeLearner(name, threads, size, arm), {}, 0, 0, 0});
-        MeasureInterleaved(measured.contenders, size, batches, rounds, round_s);
-        for (Contender& contender : measured.contenders) contender.learner.reset();
+        for (const std::string& name : backends) {
+          // LibTorch's thread count is the process's (torch::set_num_threads): its learners
+          // run one at a time, each in rounds of its own. The eigen backend's pools are its
+          // learners' own: all its thread counts share the rounds.
+          const bool together = name == "eigen";
+          std::vector<Contender> group;
+          for (int threads : thread_counts) {
+            group.push_back({name, threads, MakeLearner(name, threads, size, arm), {}, 0, 0, 0});
+            if (together && threads != thread_counts.back()) continue;
+            MeasureInterleaved(group, size, batches, rounds, round_s);
+            for (Contender& contender : group) {
+              contender.learner.reset();
+              measured.contenders.push_back(std::move(contender));
+            }
+            group.clear();
+          }
+        }
         for (int threads : thread_counts) {
           std::string row = fmt::format(
               "{:<8} {:>4} {:>4} {:>10} {:>5} {:<9} {:>7}", size.name, size.obs_dim, size.act_dim,
@@ -354,13 +377,13 @@ int main(int argc, char** argv) {
           }
           if (both) {
             // The timing thread's CPU time leaves out LibTorch's other threads: with more than
-            // one, compare wall-clock rates, round by round.
+            // one, compare wall-clock rates.
             const Contender& torch = measured.Get("torch", threads);
             const Contender& eigen = measured.Get("eigen", threads);
-            row += fmt::format(" {:>11.2f}",
-                               threads > 1
-                                   ? Quartiles(RoundRatios(eigen, torch)).median
-                                   : (eigen.updates / eigen.cpu_s) / (torch.updates / torch.cpu_s));
+            row += fmt::format(" {:>11.2f}", threads > 1 ? Quartiles(eigen.round_rates).median /
+                                                               Quartiles(torch.round_rates).median
+                                                         : (eigen.updates / eigen.cpu_s) /
+                                                               (torch.updates / torch.cpu_s));
           }
           if (backends.back() == "eigen") {
             const Contender& eigen = measured.Get("eigen", threads);
@@ -385,11 +408,12 @@ int main(int argc, char** argv) {
       seconds, "size", "arm", "MMAC/update", "GEMM GMAC/s", "updates/s");
   for (const auto& line : floors) std::printf("%s\n", line.c_str());
   std::printf(
-      "\nper case, every backend and thread count in %d interleaved rounds of %.2f s of wall "
-      "clock (the order reversed every other round; %d warm-up updates each, one untimed "
-      "update per round): updates/s is the median round's rate, updates/cpu-s all rounds' "
-      "updates over their CPU time (the timing thread's on one thread, the process's on "
-      "more), ms/update 1000 / updates/s\n",
+      "\nper case, each backend and thread count in %d rounds of %.2f s of wall clock, after %d "
+      "warm-up updates, each round after one untimed update; the eigen backend's thread counts "
+      "in the same rounds, interleaved (in pairs of rounds, a random order and its reverse), "
+      "torch's one after the other (its thread count is the process's): updates/s is the "
+      "median round's rate, updates/cpu-s all rounds' updates over their CPU time (the timing "
+      "thread's on one thread, the process's on more), ms/update 1000 / updates/s\n",
       rounds, round_s, kWarmupUpdates);
   std::string header = fmt::format("{:<8} {:>4} {:>4} {:>10} {:>5} {:<9} {:>7}", "size", "obs",
                                    "act", "hidden", "batch", "arm", "threads");
