@@ -73,21 +73,17 @@
 //   IntervalTally::kInterval.
 //
 // What the actor decides (the next action, the step's size, the batches' counts, what a
-// restarted replay lacks, when to send again) is ActorCore (actor_core.h), tested without
-// DDS; this service is the loop around it, the environments and the wire.
+// restarted replay lacks, when to send again) is ActorCore (actor_core.h); the actor with its
+// environments, policy, pending batch, recoveries and stats is Actor (actor.h), both tested
+// without DDS. This service is the loop around Actor: it takes from the wire, calls it and
+// publishes what it returns, and does the waits that need the wire (the first weights, the
+// replay's reader, acknowledgments).
 
 #include <chrono>
 #include <cstdint>
-#include <optional>
-#include <string>
-#include <vector>
 
-#include "actors/actor_core.h"
-#include "actors/actor_state.pb.h"
-#include "actors/collector.h"
-#include "actors/policy/eigen_policy.h"
+#include "actors/actor.h"
 #include "actors/wait_tally.h"
-#include "common/interval_tally.h"
 #include "common/role_context.h"
 #include "proto/wire/pubsub.h"
 #include "unthrottle/messages.pb.h"
@@ -122,77 +118,39 @@ class ActorService {
  private:
   using Clock = std::chrono::steady_clock;
 
-  bool Stopped() const;
   // Takes everything that arrived, without blocking.
   void DrainInputs();
   void HandleCredit(const msg::Credit& credit);
-  void HandleWeights(wire::Received<msg::PolicyWeights> weights);
-  void HandleControl(const msg::Control& control);
-  // At the first credit: applies the saved state, or continues from what the replay holds.
-  void Reconcile(const msg::Credit& credit);
-  // The credit names a new replay instance: sends again what it lacks, or starts over there.
-  void CatchUpRestartedReplay(const msg::Credit& credit);
-  // Continues from `have` transitions in the replay with fresh episodes.
-  void StartOverAt(uint64_t have);
-  // Sends batches again once the replay's reader is matched; throws when it is not before the
-  // replay is taken for lost.
-  void Resend(const std::vector<msg::TransitionBatch>& batches);
-  // Why the replay is taken for lost at `now`, or nullopt.
-  std::optional<std::string> ReplayLost(Clock::time_point now) const;
-  // While waiting: the replay has held fewer transitions than were sent for
-  // ActorCore::kResendAfter (batches to a restarting replay were lost): sends the rest again.
-  void ResendIfStuck();
-  // Cut or stopped by the host: empties the windows, sends everything, saves the state.
-  void Suspend(const char* why);
-  void SaveState();
+  // Publishes `out` in its order; the batches sent again once the replay's reader is matched
+  // (throws when it is not before the replay is taken for lost).
+  void Publish(const Actor::Out& out);
+  // While waiting: the start of the wait (flushing first) and the resend of what the replay
+  // lacks (Actor::ResendIfStuck).
+  void Wait(WaitTally::Wait wait);
 
   // False when stopped before the first weights arrived.
   bool AwaitFirstWeights();
   // The run protocol's discovery rule for `transitions`: one reader (the replay).
   bool AwaitReplayReader();
+  // Waits (bounded) for the replay to acknowledge what was sent.
+  void AwaitAcknowledgments();
 
-  // Marks the start of a wait (flushing first) or its end, for the stats.
-  void BeginWait(WaitTally::Wait wait);
-  void EndWait();
-  void StepEnvironments();
-  // Sends the pending transitions with the report of the steps taken; nothing when there is
-  // neither.
-  void Flush();
   void Finish();
+  // Cut or stopped by the host: empties the windows, sends everything, saves the state.
+  void Suspend(const char* why);
   void PublishStats(Clock::time_point now);
 
   const RoleContext& context_;
-  const uint32_t actor_id_;
   const ActorServiceOptions options_;
-  const std::string name_;  // "actor/<id>"
 
-  Collector collector_;
-  ActorCore core_;  // after collector_: it takes the environment's spaces
+  Actor actor_;
   wire::Publisher<msg::TransitionBatch> transitions_;
   wire::Publisher<msg::EpisodeSummary> episodes_;
   wire::Publisher<msg::Stats> stats_;
   wire::Subscriber<msg::PolicyWeights> weights_;
   wire::Subscriber<msg::Credit> credit_;
   wire::Subscriber<msg::Control> control_;
-
-  std::optional<EigenPolicy> policy_;
-  std::optional<msg::PolicyWeights> policy_weights_;  // what policy_ was loaded from
-  std::optional<state::ActorState> saved_;            // restoring: applied at the first credit
-
-  msg::TransitionBatch pending_;
-  std::vector<uint64_t> blamed_;  // per action dimension: transitions sent with blame 1
-  std::vector<msg::EpisodeSummary> ended_;
-
-  // Stats.
-  const Clock::time_point started_;
   Clock::time_point last_stats_;
-  uint64_t steps_at_last_stats_ = 0;
-  uint64_t episodes_ended_ = 0;
-  WaitTally waits_;
-  uint64_t weights_rejected_ = 0;  // weights messages that failed the policy's checks
-  bool finished_ = false;          // the budget is used (until more credit comes)
-  uint64_t resends_ = 0;           // times ResendIfStuck sent transitions again
-  IntervalTally resend_log_;
 };
 
 }  // namespace unthrottle::actors

@@ -30,6 +30,11 @@ add_executable(actor_core_test actor_core_test.cc)
 target_link_libraries(actor_core_test PRIVATE unthrottle_actors GTest::gtest_main)
 gtest_discover_tests(actor_core_test)
 
+# The actor without the wire: reconcile, catch-up, start over, resends, suspend and finish.
+add_executable(actor_test actor_test.cc)
+target_link_libraries(actor_test PRIVATE unthrottle_actors GTest::gtest_main)
+gtest_discover_tests(actor_test)
+
 # The step report a restarted replay lacks, sent again (the actor core, without the wire).
 add_executable(actor_core_report_test actor_core_report_test.cc)
 target_link_libraries(actor_core_report_test PRIVATE unthrottle_actors GTest::gtest_main)
