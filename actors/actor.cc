@@ -143,6 +143,14 @@ void Actor::AddResent(std::vector<msg::TransitionBatch> batches, Out& out) {
   out.resent = std::move(batches);
 }
 
+Actor::Out Actor::OnReplayReaders(int readers, Clock::time_point now) {
+  std::optional<ActorCore::Resend> resend = core_.ResendToNewReader(now, readers);
+  if (!resend) return {};
+  spdlog::info("{}: a new replay reader appeared; sending again what the restarted replay lacks",
+               name_);
+  return SendAgain(std::move(*resend), "resends (a restarted replay's reader appeared)");
+}
+
 Actor::Out Actor::ResendIfStuck(Clock::time_point now) {
   std::optional<ActorCore::Resend> resend = core_.ResendIfStuck(now);
   if (!resend) return {};

@@ -1,11 +1,11 @@
 #pragma once
 // One actor without the wire: its environments (Collector), its protocol decisions
 // (ActorCore), the batch being filled, the policy it acts with, the saved state it resumes
-// from, its waits and its stats. Given a credit, weights, a control message and the time, it
-// decides what to do next and returns what to publish; the actor role (actor_service.h, which
-// states the protocol this follows) takes from the wire, calls it and publishes. So
-// reconcile, the catch-up of a restarted replay, starting over, the resends and suspend are
-// tested without DDS (tests/actors/actor_test.cc).
+// from, its waits and its stats. Given a credit, weights, a control message, the number of
+// readers on `transitions` and the time, it decides what to do next and returns what to
+// publish; the actor role (actor_service.h, which states the protocol this follows) takes from
+// the wire, calls it and publishes. So reconcile, the catch-up of a restarted replay, starting
+// over, the resends and suspend are tested without DDS (tests/actors/actor_test.cc).
 //
 // Outputs are Out values, published in their order: `resent` (batches sent again; they go out
 // once a replay reader is matched, since a reliable writer drops what no reader matched),
@@ -66,6 +66,11 @@ class Actor {
   // Weights from `sender`: loaded when they fit the environment, else counted as rejected and
   // logged (the actor keeps the policy it has).
   void OnWeights(msg::PolicyWeights weights, const std::string& sender);
+  // The readers matched on `transitions` at `now`. When they grew since the last call while a
+  // restarted replay has not confirmed what was sent to it, what it lacks goes out again at
+  // once: the catch-up may have gone only to the dead replay's reader, still matched until its
+  // lease ends (ActorCore::ResendToNewReader). Call it before taking credit.
+  Out OnReplayReaders(int readers, Clock::time_point now);
 
   // Whether the role should end: `host_stop` (the host's signal), Control STOP or CUT.
   bool Stopped(bool host_stop) const;

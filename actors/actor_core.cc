@@ -32,8 +32,11 @@ void ActorCore::AcceptCredit(const msg::Credit& credit, Clock::time_point now) {
   if (!credit_ || credit.actor_inserted() != credit_->actor_inserted() ||
       credit.actor_collected() != credit_->actor_collected())
     inserted_changed_ = now;
+  if (credit_ && credit.replay_instance() != credit_->replay_instance())
+    unconfirmed_restart_ = true;
   credit_ = credit;
   credit_at_ = now;
+  if (!ReplayLacks()) unconfirmed_restart_ = false;
   log_.Acknowledge(credit.actor_inserted(), credit.actor_persisted());
 }
 
@@ -94,10 +97,26 @@ msg::TransitionBatch ActorCore::Report() const {
 }
 
 std::optional<ActorCore::Resend> ActorCore::ResendIfStuck(Clock::time_point now) {
-  if (!credit_ || (credit_->actor_inserted() >= sent_ && credit_->actor_collected() >= reported_))
-    return std::nullopt;
+  if (!credit_ || !ReplayLacks()) return std::nullopt;
   if (now - inserted_changed_ < kResendAfter || now - last_resend_ < kResendAfter)
     return std::nullopt;
+  return ResendAt(now);
+}
+
+std::optional<ActorCore::Resend> ActorCore::ResendToNewReader(Clock::time_point now,
+                                                              int replay_readers) {
+  const bool grew = replay_readers_ && replay_readers > *replay_readers_;
+  replay_readers_ = replay_readers;
+  if (!grew || !unconfirmed_restart_ || !credit_ || !ReplayLacks()) return std::nullopt;
+  unconfirmed_restart_ = false;
+  return ResendAt(now);
+}
+
+bool ActorCore::ReplayLacks() const {
+  return credit_->actor_inserted() < sent_ || credit_->actor_collected() < reported_;
+}
+
+ActorCore::Resend ActorCore::ResendAt(Clock::time_point now) {
   last_resend_ = now;
   Resend resend;
   const uint64_t have = credit_->actor_inserted();

@@ -109,6 +109,13 @@ class ActorCore {
   // While waiting: the replay has held fewer transitions (or steps) than sent for
   // kResendAfter, and nothing was sent again for as long: what to send.
   std::optional<Resend> ResendIfStuck(Clock::time_point now);
+  // The readers matched on `transitions` at `now`: when they grew since the last call while
+  // the replay instance of the credit restarted (the credit named another instance) and has
+  // not yet held everything sent and reported, what it lacks, at once. The catch-up that
+  // followed the restarted replay's first credit may have reached only the dead replay's
+  // reader, which stays matched until its lease ends (deploy/dds/README.md); without this it
+  // would go out again only after kResendAfter. The first call only notes `replay_readers`.
+  std::optional<Resend> ResendToNewReader(Clock::time_point now, int replay_readers);
 
   // What a replay holding `have` transitions of this actor lacks, oldest first; nullopt when
   // the log no longer reaches back there.
@@ -139,6 +146,11 @@ class ActorCore {
   const ResendLog& log() const { return log_; }
 
  private:
+  // Whether the credit says the replay lacks transitions or steps sent.
+  bool ReplayLacks() const;
+  // What the replay lacks, as sent again at `now`.
+  Resend ResendAt(Clock::time_point now);
+
   const RunProtocol protocol_;
   const uint32_t flush_transitions_;   // actor.flush_transitions
   const Clock::duration flush_after_;  // actor.flush_ms
@@ -156,6 +168,9 @@ class ActorCore {
   Clock::time_point credit_at_;         // when the latest credit came
   Clock::time_point unreported_since_;  // when the oldest step not reported yet was taken
   Clock::time_point last_resend_;
+  std::optional<int> replay_readers_;  // at the last ResendToNewReader
+  // A replay restarted and has not yet held everything sent and reported since.
+  bool unconfirmed_restart_ = false;
   uint64_t resent_ = 0;        // transitions sent again
   uint64_t started_over_ = 0;  // times it continued from the replay with fresh episodes
 };

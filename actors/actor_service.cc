@@ -59,6 +59,9 @@ ActorService::ActorService(const RoleContext& context, uint32_t actor_id,
 }
 
 void ActorService::DrainInputs() {
+  // Before the credit: a catch-up published after the new replay's reader matched reaches it
+  // and need not go out again.
+  Publish(actor_.OnReplayReaders(transitions_.MatchedReaders(), Clock::now()));
   while (auto control = control_.Poll()) actor_.OnControl(control->message);
   while (auto credit = credit_.Poll()) HandleCredit(credit->message);
   // Only the newest weights matter; older ones are not worth loading.

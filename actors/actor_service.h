@@ -66,11 +66,15 @@
 //   (Credit.actor_persisted). When the credit names another replay instance (the replay was
 //   restarted from its newest snapshot), the actor sends again what that replay lacks, or,
 //   when the log no longer reaches back (its memory bound), continues from what the replay
-//   holds with fresh episodes. While it waits, an actor whose sent transitions stay
-//   unacknowledged for ActorCore::kResendAfter sends them again (the replay refuses repeats and
-//   holes, replay/replay_core.h, so this never duplicates or skips). Such resends are
-//   expected under load: counted on stats (resends, resent) and logged as one line per
-//   IntervalTally::kInterval.
+//   holds with fresh episodes. When the readers on `transitions` grow after such a restart
+//   and the replay does not hold everything yet, it sends what the replay lacks again at once:
+//   the catch-up may have reached only the dead replay's reader, matched until its lease ends
+//   (ActorCore::ResendToNewReader); a publish may still block until then, since the writer
+//   keeps every sample for that reader (deploy/dds/README.md "Leases and dead readers").
+//   While it waits, an actor whose sent transitions stay unacknowledged for
+//   ActorCore::kResendAfter sends them again (the replay refuses repeats and holes,
+//   replay/replay_core.h, so this never duplicates or skips). Such resends are expected under
+//   load: counted on stats (resends, resent) and logged as one line per IntervalTally::kInterval.
 //
 // What the actor decides (the next action, the step's size, the batches' counts, what a
 // restarted replay lacks, when to send again) is ActorCore (actor_core.h); the actor with its
@@ -118,7 +122,7 @@ class ActorService {
  private:
   using Clock = std::chrono::steady_clock;
 
-  // Takes everything that arrived, without blocking.
+  // Takes everything that arrived, without blocking; notes a new replay reader first.
   void DrainInputs();
   void HandleCredit(const msg::Credit& credit);
   // Publishes `out` in its order; the batches sent again once the replay's reader is matched

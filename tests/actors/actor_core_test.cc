@@ -157,6 +157,32 @@ TEST(ActorCoreTest, ResendsWhatTheReplayLacksOnlyAfterAStallAndNotMoreOften) {
   EXPECT_FALSE(core.ResendIfStuck(start + seconds(30))) << "the replay holds everything";
 }
 
+TEST(ActorCoreTest, ANewReaderGetsWhatARestartedReplayLacksAtOnceUntilItHoldsEverything) {
+  ActorCore core(MakeConfig(), 0, kObs, kAct);
+  const Clock::time_point start{};
+  EXPECT_FALSE(core.ResendToNewReader(start, /*replay_readers=*/1)) << "the first call notes";
+  core.AcceptCredit(Credit(200, 0, 0, 0, /*instance=*/1), start);
+  core.Seal(Transitions(4), 4);
+  core.Seal(Transitions(6), 10);
+  core.AcceptCredit(Credit(200, 4, 4, 4, /*instance=*/1), start);
+  EXPECT_FALSE(core.ResendToNewReader(start, 2)) << "no restart: the stall rule decides";
+  // The replay restarted holding 4; the dead one's reader is gone, the new one's appears.
+  core.AcceptCredit(Credit(200, 4, 4, 4, /*instance=*/2), start + seconds(1));
+  EXPECT_FALSE(core.ResendToNewReader(start + seconds(1), 1)) << "fewer readers";
+  const std::optional<ActorCore::Resend> resend = core.ResendToNewReader(start + seconds(1), 2);
+  ASSERT_TRUE(resend);
+  ASSERT_EQ(resend->batches.size(), 1u);
+  EXPECT_EQ(resend->batches[0].sent_before(), 4u);
+  EXPECT_EQ(resend->report.actor_steps(), 10u);
+  EXPECT_FALSE(core.ResendToNewReader(start + seconds(1), 3)) << "once per restart";
+  EXPECT_FALSE(core.ResendIfStuck(start + seconds(5))) << "the stall counts from that resend";
+  // Another restart, and the replay held everything before its reader appeared.
+  core.AcceptCredit(Credit(200, 4, 4, 4, /*instance=*/3), start + seconds(7));
+  core.AcceptCredit(Credit(200, 10, 10, 10, /*instance=*/3), start + seconds(7));
+  core.ResendToNewReader(start + seconds(7), 1);
+  EXPECT_FALSE(core.ResendToNewReader(start + seconds(7), 2));
+}
+
 TEST(ActorCoreTest, ARestartedReplayGetsWhatItLacksOrTheActorStartsOverWhereItStands) {
   ActorCore core(MakeConfig(), 0, kObs, kAct);
   core.AcceptCredit(Credit(200, 0, 0, 0, /*instance=*/1), {});

@@ -257,6 +257,40 @@ TEST_F(ActorTest, WhileWaitingWhatTheReplayLacksGoesOutAgainAfterTheResendTime) 
   EXPECT_EQ(stats.values().at("resent"), 12.0);
 }
 
+TEST_F(ActorTest, ANewReaderAfterAReplayRestartGetsWhatItLacksAtOnce) {
+  Actor actor(config_, 0, start_);
+  EXPECT_TRUE(actor.OnReplayReaders(/*readers=*/1, start_).transitions.empty());
+  StepTwenty(actor);
+  // The restarted replay's first credit came before its reader matched: the catch-up went to
+  // the dead replay's reader only, still matched.
+  ASSERT_FALSE(actor.OnCredit(Credit(20, 8, 8, 8, /*instance=*/2), start_).resent.empty());
+  const Actor::Out out = actor.OnReplayReaders(2, start_ + milliseconds(100));
+  EXPECT_EQ(SentBefore(out.resent), (std::vector<uint64_t>{8, 12, 16}))
+      << "at once, not after the resend time";
+  ASSERT_EQ(out.transitions.size(), 1u);
+  EXPECT_EQ(out.transitions[0].actor_steps(), 20u);
+  EXPECT_EQ(actor.resends(), 1u);
+  EXPECT_TRUE(actor.OnReplayReaders(3, start_ + milliseconds(200)).resent.empty())
+      << "sent to the new reader once";
+  EXPECT_TRUE(actor.ResendIfStuck(start_ + seconds(5)).transitions.empty())
+      << "the resend time counts from the resend to the new reader";
+}
+
+TEST_F(ActorTest, ANewReaderSendsNothingAgainWithoutARestartTheReplayHasNotConfirmed) {
+  Actor actor(config_, 0, start_);
+  actor.OnReplayReaders(1, start_);
+  StepTwenty(actor);
+  actor.OnCredit(Credit(20, 8, 8, 8), start_);
+  EXPECT_TRUE(actor.OnReplayReaders(2, start_).transitions.empty())
+      << "no restart: a lost batch waits for the resend time";
+  actor.OnCredit(Credit(20, 8, 8, 8, /*instance=*/2), start_);
+  // The catch-up reached the restarted replay: it holds everything before another reader came.
+  actor.OnCredit(Credit(20, 20, 20, 20, /*instance=*/2), start_);
+  actor.OnReplayReaders(1, start_);
+  EXPECT_TRUE(actor.OnReplayReaders(2, start_).transitions.empty());
+  EXPECT_EQ(actor.resends(), 0u);
+}
+
 TEST_F(ActorTest, SuspendBeforeTheFirstCreditSendsAndSavesNothing) {
   Actor actor(config_, 0, start_);
   actor.OnWeights(Weights(), "learner");
