@@ -213,8 +213,8 @@ class Launch {
 
   void TakeControl() {
     while (auto control = control_in_.Poll()) {
-      // A role that took another for lost stops the run (replay/replay_service.h): its reason
-      // is the run's error.
+      // A role that took another for lost stops the run (replay/replay_service.h,
+      // learner/learner_service.h): its reason is the run's error.
       if (control->message.command() == msg::Control::COMMAND_STOP &&
           control->sender != "launcher") {
         Record(control->sender, "stopped the run: " + control->message.reason(), "run stopped");

@@ -26,8 +26,9 @@
 // stats stay silent for heartbeat_timeout_s while its process lives is killed and restarted.
 // Beyond max_restarts, or in embedded mode, a failed role ends the run with an error that
 // names it, its log, and `unthrottle run --resume` as the way to continue. So does a Control
-// STOP from a role (the replay's, when it takes the learner for lost after 60 s of silence:
-// replay/replay_service.h): its reason is the error.
+// STOP from a role (the replay's when it takes the learner for lost, the learner's when it
+// takes the replay for lost: replay/replay_service.h, learner/learner_service.h): its reason
+// is the error.
 
 #include <atomic>
 #include <cstdint>

@@ -1,9 +1,12 @@
 #include "learner/learner_core.h"
 
+#include <spdlog/fmt/fmt.h>
+
 #include <algorithm>
 #include <stdexcept>
 #include <string>
 
+#include "common/seconds.h"
 #include "proto/unthrottle/stats_keys.h"
 
 namespace unthrottle::learner {
@@ -35,7 +38,7 @@ void LearnerCore::Restore(uint64_t done, uint64_t env_steps,
 }
 
 void LearnerCore::Start(Clock::time_point now) {
-  last_batch_ = now;
+  last_batch_ = replay_heard_ = now;
   requests_.Progress(now);
 }
 
@@ -57,7 +60,7 @@ std::vector<msg::SampleRequest> LearnerCore::OpenWindow(Clock::time_point now) {
 }
 
 bool LearnerCore::Receive(msg::SampleBatch batch, Clock::time_point now) {
-  last_batch_ = now;
+  last_batch_ = replay_heard_ = now;
   requests_.Progress(now);
   const uint64_t index = batch.request_index();
   if (index <= done_ || index >= next_request_ || pending_.count(index) > 0) {
@@ -126,6 +129,16 @@ std::vector<msg::SampleRequest> LearnerCore::RequestsToResend(Clock::time_point 
   requests_sent_ += again.size();
   requests_resent_ += again.size();
   return again;
+}
+
+std::optional<std::string> LearnerCore::ReplayLost(Clock::time_point now,
+                                                   Clock::duration lost_after) const {
+  if (finished() || now - replay_heard_ < lost_after) return std::nullopt;
+  return fmt::format(
+      "learner: the replay was silent for {:.0f} s (no sample batch, no stats) with {} of {} "
+      "updates done: taken for lost (its process or the network to its host is gone); the run "
+      "stops",
+      Seconds(now - replay_heard_), done_, total_updates());
 }
 
 void LearnerCore::QueueSnapshot(msg::EvalSnapshot snapshot) {

@@ -14,6 +14,9 @@
 // until every lower index was applied.
 // Snapshots: an Outbox keyed by (env_step, final), each sent again kEvalResend after it last
 // went out, until its EvalResult arrives.
+// The replay: heard from with each batch and its stats (about once a second, also while it
+// waits); silent for the caller's lost_after with updates still to do, it is taken for lost
+// and the run cannot go on (ReplayLost).
 //
 // Cost: Receive, TakeNext O(log P) for P batches waiting; FinishIndex O(evaluations due);
 // the Outbox calls O(n) for n messages held; the rest O(1). Not thread-safe.
@@ -22,6 +25,7 @@
 #include <cstdint>
 #include <map>
 #include <optional>
+#include <string>
 #include <utility>
 #include <vector>
 
@@ -68,7 +72,8 @@ class LearnerCore {
   // are queued again. Throws std::invalid_argument when done > U.
   void Restore(uint64_t done, uint64_t env_steps, const std::vector<msg::EvalSnapshot>& snapshots);
 
-  // The run starts at `now`: the silence before a request is asked again counts from here.
+  // The run starts at `now`: the silence before a request is asked again, and the replay's,
+  // count from here.
   void Start(Clock::time_point now);
   // A fresh start's evaluations of the initial weights (version 0), in increasing order: step
   // 0 when eval.eval_at_start, and each scheduled step s <= learning_starts, since every
@@ -78,8 +83,8 @@ class LearnerCore {
   // The first requests: done + 1 .. min(done + prefetch, U).
   std::vector<msg::SampleRequest> OpenWindow(Clock::time_point now);
 
-  // Takes a batch that arrived at `now`. False, and counted as unexpected, for an index
-  // already done, not requested, or already waiting.
+  // Takes a batch that arrived at `now` (the replay is heard from). False, and counted as
+  // unexpected, for an index already done, not requested, or already waiting.
   bool Receive(msg::SampleBatch batch, Clock::time_point now);
   // The batch for index done + 1 when it arrived; done becomes that index. Then the learner
   // trains on it (or rejects it) and calls FinishIndex.
@@ -98,6 +103,14 @@ class LearnerCore {
   // replay appeared: it has none of them), else those with no batch for kRequestResend (the
   // rule above). The first call only notes `replay_readers`.
   std::vector<msg::SampleRequest> RequestsToResend(Clock::time_point now, int replay_readers);
+
+  // The replay's stats arrived at `now`.
+  void HeardFromReplay(Clock::time_point now) { replay_heard_ = now; }
+  // Why the run stops, when updates are still to do and the replay was not heard from for
+  // `lost_after` (since Start, when never): its process or the network to its host is gone.
+  // The message names the replay, its silence in seconds and the updates done. nullopt
+  // otherwise.
+  std::optional<std::string> ReplayLost(Clock::time_point now, Clock::duration lost_after) const;
 
   // Snapshots: QueueSnapshot replaces one of the same (env_step, final).
   void QueueSnapshot(msg::EvalSnapshot snapshot);
@@ -177,6 +190,7 @@ class LearnerCore {
   uint64_t evaluated_through_ = 0;  // env steps whose evaluations are queued
   uint64_t unexpected_ = 0;
   Clock::time_point last_batch_{};
+  Clock::time_point replay_heard_{};
   std::optional<int> replay_readers_;  // at the last RequestsToResend
 
   bool stopped_ = false;

@@ -12,6 +12,7 @@
 #include "learner/checkpoint_file.h"
 #include "learner/run_backend.h"
 #include "proto/unthrottle/stats_keys.h"
+#include "proto/wire/error.h"
 #include "proto/wire/topics.h"
 
 namespace unthrottle::learner {
@@ -27,6 +28,7 @@ constexpr std::chrono::seconds kMatchLogInterval{5};
 
 LearnerService::LearnerService(const RoleContext& context, LearnerServiceOptions options)
     : context_(context),
+      options_(options),
       restored_(options.restore ? LoadCheckpointToRestore(context.run_dir, context.config)
                                 : std::nullopt),
       backend_(MakeRunBackend(context.config, restored_)),
@@ -40,6 +42,7 @@ LearnerService::LearnerService(const RoleContext& context, LearnerServiceOptions
       batches_(context.participant, wire::kSampleBatchesTopic),
       control_(context.participant, wire::kControlTopic),
       results_(context.participant, wire::kEvalResultsTopic),
+      stats_in_(context.participant, wire::kStatsTopic, wire::ReaderKind::kObserver),
       checkpoints_(context.run_dir,
                    restored_ ? std::optional<uint64_t>(restored_->request_index()) : std::nullopt) {
   if (!restored_) return;
@@ -75,6 +78,7 @@ void LearnerService::Run() {
       MaybePublishStats(/*force=*/true);
       return;
     }
+    CheckReplay();
     const int replay_readers = requests_.MatchedReaders();
     if (core_.IdleLongEnoughToCut(Clock::now(), /*replay_reader_gone=*/replay_readers == 0))
       return Cut();
@@ -130,6 +134,27 @@ void LearnerService::TakeControl() {
         break;
     }
   }
+}
+
+void LearnerService::CheckReplay() {
+  while (std::optional<wire::Received<msg::Stats>> stats = stats_in_.Poll())
+    if (stats->message.role() == RoleName::Replay().str()) core_.HeardFromReplay(Clock::now());
+  const std::optional<std::string> lost =
+      core_.ReplayLost(Clock::now(), options_.replay_lost_after);
+  if (!lost) return;
+  spdlog::error("{}", *lost);
+  WriteCheckpoint();
+  msg::Control stop;
+  stop.set_command(msg::Control::COMMAND_STOP);
+  stop.set_reason(*lost);
+  try {
+    control_out_.Publish(stop);
+    control_out_.WaitForAcknowledgments(std::chrono::seconds(5));
+  } catch (const wire::WireError& error) {
+    spdlog::warn("learner: STOP not published: {}", error.what());
+  }
+  MaybePublishStats(/*force=*/true);
+  throw std::runtime_error(*lost);
 }
 
 bool LearnerService::WaitForReader(const char* topic, const std::function<int()>& matched) {

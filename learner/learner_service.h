@@ -54,6 +54,13 @@
 // - Outstanding requests are sent again, marked repeat, as soon as a new reader appears on
 //   `sample_requests` (a restarted replay lost them), and when no batch came for
 //   LearnerCore::kRequestResend (a replay that has them pending ignores the repeat).
+// - The replay lost: no sample batch and no stats from it (it publishes stats about once a
+//   second, also while it waits) for replay_lost_after (60 s) while updates are still to do
+//   means its process or the network to its host is gone, and the run cannot go on
+//   (LearnerCore::ReplayLost). The learner writes a checkpoint, publishes
+//   Control STOP with the reason (every role that hears it ends; the launcher reports it as
+//   the run's error), and Run throws std::runtime_error with the same message.
+//   deploy/dds/README.md "Network faults" says why 60 s.
 //
 // Checkpoints go to <run_dir>/checkpoints/learner-<k>.ckpt (k = indices done in this run).
 //
@@ -83,6 +90,8 @@ namespace unthrottle::learner {
 struct LearnerServiceOptions {
   // Continue from the run's newest checkpoint (above); start afresh when there is none.
   bool restore = false;
+  // No batch and no stats from the replay for this long: the replay is taken for lost (above).
+  std::chrono::steady_clock::duration replay_lost_after = std::chrono::seconds(60);
 };
 
 class LearnerService {
@@ -97,8 +106,8 @@ class LearnerService {
   // or a checkpoint of another run shape, WireError when an endpoint fails.
   explicit LearnerService(const RoleContext& context, LearnerServiceOptions options = {});
 
-  // Runs the protocol above; returns when done or stopped. Throws on a wire failure or when
-  // a reader never matches within kMatchTimeout.
+  // Runs the protocol above; returns when done or stopped. Throws on a wire failure, when a
+  // reader never matches within kMatchTimeout, or when the replay is taken for lost (above).
   void Run();
 
  private:
@@ -107,6 +116,9 @@ class LearnerService {
   // Hands the control messages and the host's stop signal to the core (STOP, SUSPEND) and
   // writes a checkpoint on Control CHECKPOINT.
   void TakeControl();
+  // Takes the replay's stats (the other roles' are dropped); when the replay is lost, ends
+  // the run as the header says and throws.
+  void CheckReplay();
   // Waits until `matched()` is at least 1; false when stopped or suspended while waiting.
   bool WaitForReader(const char* topic, const std::function<int()>& matched);
   // Stopped or suspended while waiting for a reader: the cut when one was asked for, else the
@@ -134,6 +146,7 @@ class LearnerService {
   void MaybePublishStats(bool force);
 
   const RoleContext& context_;
+  const LearnerServiceOptions options_;
   // Loaded when restoring (before the backend is built from it).
   std::optional<ckpt::Checkpoint> restored_;
   std::unique_ptr<LearnerBackend> backend_;
@@ -148,6 +161,8 @@ class LearnerService {
   wire::Subscriber<msg::SampleBatch> batches_;
   wire::Subscriber<msg::Control> control_;
   wire::Subscriber<msg::EvalResult> results_;
+  // Every role's stats, as an observer: whether the replay is alive.
+  wire::Subscriber<msg::Stats> stats_in_;
   CheckpointWriter checkpoints_;
 
   bool evaluator_seen_ = false;

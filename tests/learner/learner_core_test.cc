@@ -7,6 +7,8 @@
 #include <gtest/gtest.h>
 
 #include <chrono>
+#include <optional>
+#include <string>
 #include <vector>
 
 namespace unthrottle::learner {
@@ -193,6 +195,37 @@ TEST(LearnerCoreTest, ANewReplayReaderGetsEveryOutstandingRequestAtOnce) {
   // Its lease ran out before the new replay came: 0, then 1.
   EXPECT_TRUE(core.RequestsToResend(start + seconds(7), 0).empty());
   EXPECT_EQ(Indices(core.RequestsToResend(start + seconds(8), 1)), (std::vector<uint64_t>{2, 3}));
+}
+
+TEST(LearnerCoreTest, AReplaySilentForLostAfterWithUpdatesToDoIsTakenForLost) {
+  LearnerCore core(MakeConfig(), /*repeat_requests=*/false);
+  const Clock::time_point start{};
+  const Clock::duration lost_after = seconds(60);
+  core.Start(start);
+  core.OpenWindow(start);
+  EXPECT_FALSE(core.ReplayLost(start + seconds(59), lost_after)) << "silent since the start";
+  ASSERT_TRUE(core.Receive(Batch(1, 11), start + seconds(10)));
+  ASSERT_TRUE(core.TakeNext());
+  core.CountTrained();
+  core.FinishIndex(11, start + seconds(10));
+  EXPECT_FALSE(core.ReplayLost(start + seconds(69), lost_after)) << "a batch 59 s ago";
+  core.HeardFromReplay(start + seconds(40));
+  EXPECT_FALSE(core.ReplayLost(start + seconds(99), lost_after)) << "its stats 59 s ago";
+  const std::optional<std::string> lost = core.ReplayLost(start + seconds(101), lost_after);
+  ASSERT_TRUE(lost);
+  EXPECT_EQ(*lost,
+            "learner: the replay was silent for 61 s (no sample batch, no stats) with 1 of 30 "
+            "updates done: taken for lost (its process or the network to its host is gone); the "
+            "run stops");
+  EXPECT_FALSE(core.ReplayLost(start + seconds(101), seconds(62))) << "a longer limit";
+}
+
+TEST(LearnerCoreTest, ARunWithNoUpdateLeftNeverTakesTheReplayForLost) {
+  LearnerCore core(MakeConfig(), /*repeat_requests=*/true);
+  core.Restore(/*done=*/30, /*env_steps=*/40, {});
+  core.Start({});
+  EXPECT_FALSE(core.ReplayLost(Clock::time_point{} + seconds(3600), seconds(60)))
+      << "the final snapshot's wait needs no replay";
 }
 
 TEST(LearnerCoreTest, SnapshotsGoOutOnceThenAgainEveryResendUntilAcknowledged) {

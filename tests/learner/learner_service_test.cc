@@ -12,11 +12,13 @@
 #include <filesystem>
 #include <limits>
 #include <map>
+#include <optional>
 #include <set>
 #include <thread>
 #include <tuple>
 
 #include "common/run_config.h"
+#include "common/seconds.h"
 #include "learner/checkpoint_file.h"
 #include "proto/wire/participant.h"
 #include "proto/wire/pubsub.h"
@@ -65,11 +67,12 @@ config::RunConfig MakeConfig(const std::string& tag) {
 // The learner on its own thread; Join() rethrows what Run threw.
 class RunningLearner {
  public:
-  RunningLearner(const config::RunConfig& config, const fs::path& run_dir)
+  RunningLearner(const config::RunConfig& config, const fs::path& run_dir,
+                 LearnerServiceOptions options = {})
       : config_(config),
         participant_(Options(config.run_id(), "learner")),
         context_{config_, participant_, run_dir, stop_},
-        service_(context_),
+        service_(context_, options),
         thread_([this] {
           try {
             service_.Run();
@@ -111,7 +114,9 @@ class Counterparts {
         snapshots_(participant_, wire::kEvalSnapshotsTopic),
         weights_(participant_, wire::kWeightsTopic),
         stats_(participant_, wire::kStatsTopic),
-        control_(participant_, wire::kControlTopic) {}
+        stats_out_(participant_, wire::kStatsTopic),
+        control_(participant_, wire::kControlTopic),
+        control_in_(participant_, wire::kControlTopic) {}
 
   // Serves requests and collects everything until the final snapshot arrived, `until` holds,
   // or `timeout` passed.
@@ -151,6 +156,22 @@ class Counterparts {
     control.set_reason("test");
     control_.Publish(control);
   }
+  // Stats as the replay publishes them (role "replay"), with nothing served.
+  void PublishReplayStats() {
+    msg::Stats stats;
+    stats.set_role("replay");
+    stats_out_.Publish(stats);
+  }
+  // The first Control STOP from the learner within `timeout`.
+  std::optional<msg::Control> TakeLearnersStop(std::chrono::nanoseconds timeout) {
+    const auto deadline = Clock::now() + timeout;
+    while (Clock::now() < deadline)
+      if (auto control = control_in_.Take(milliseconds(10)))
+        if (control->sender == "learner" &&
+            control->message.command() == msg::Control::COMMAND_STOP)
+          return control->message;
+    return std::nullopt;
+  }
   double Stat(const std::string& name) const {
     const auto found = last_stats_.values().find(name);
     return found == last_stats_.values().end() ? std::nan("") : found->second;
@@ -187,7 +208,9 @@ class Counterparts {
   wire::Subscriber<msg::EvalSnapshot> snapshots_;
   wire::Subscriber<msg::PolicyWeights> weights_;
   wire::Subscriber<msg::Stats> stats_;
+  wire::Publisher<msg::Stats> stats_out_;
   wire::Publisher<msg::Control> control_;
+  wire::Subscriber<msg::Control> control_in_;
   std::vector<uint64_t> requested_;
   std::vector<msg::EvalSnapshot> snapshots_seen_;
   std::vector<uint64_t> weight_versions_;
@@ -287,6 +310,41 @@ TEST_F(LearnerServiceTest, StopsOnControlStopAndWritesACheckpoint) {
   }
   EXPECT_TRUE(found);
   for (const auto& snapshot : counterparts.snapshots()) EXPECT_FALSE(snapshot.final());
+}
+
+TEST_F(LearnerServiceTest, AReplayHeardByItsStatsWaitsItsSilenceForTheLostTimeStopsTheRun) {
+  config::RunConfig config = MakeConfig("replay-lost");
+  Counterparts counterparts(config);
+  LearnerServiceOptions options;
+  options.replay_lost_after = seconds(1);
+  RunningLearner learner(config, run_dir_, options);
+  counterparts.Serve(
+      {}, [&] { return counterparts.requested().size() >= 5; }, seconds(30));
+  // The replay serves nothing more but is alive: its stats come every 200 ms for 2 s.
+  for (int i = 0; i < 10; ++i) {
+    counterparts.PublishReplayStats();
+    std::this_thread::sleep_for(milliseconds(200));
+  }
+  EXPECT_FALSE(learner.finished()) << "taken for lost while its stats came";
+  // Then silence, while the test's participant (its reader on sample_requests) stays.
+  const auto silent_since = Clock::now();
+  const std::optional<msg::Control> stop = counterparts.TakeLearnersStop(seconds(10));
+  ASSERT_TRUE(stop) << "no Control STOP from the learner";
+  EXPECT_GE(Seconds(Clock::now() - silent_since), 0.8);
+  // "silent for 1 s", or a little more on a loaded machine.
+  const std::string& reason = stop->reason();
+  EXPECT_EQ(reason.rfind("learner: the replay was silent for ", 0), 0u) << reason;
+  EXPECT_NE(reason.find(" s (no sample batch, no stats) with 5 of 30 updates done: taken for "
+                        "lost (its process or the network to its host is gone); the run stops"),
+            std::string::npos)
+      << reason;
+  try {
+    learner.Join();
+    ADD_FAILURE() << "Run returned";
+  } catch (const std::runtime_error& error) {
+    EXPECT_EQ(error.what(), stop->reason());
+  }
+  EXPECT_TRUE(fs::exists(run_dir_ / "checkpoints" / "learner-5.ckpt")) << "the work done is kept";
 }
 
 TEST_F(LearnerServiceTest, PublishesTheFinalSnapshotAtOnceWhenThereIsNothingToLearn) {
