@@ -230,6 +230,11 @@ std::optional<FieldProblem> FindProblem(const config::RunConfig& c) {
     return Problem("dds.profile", "must be loopback, multihost, secure or shm (got \"" + profile + "\")");
   if (c.dds().domain_id() < 0 || c.dds().domain_id() > 230)
     return Problem("dds.domain_id", "must be in [0, 230]");
+  const double lost_after = c.dds().replay_learner_lost_after_s();
+  if (!(lost_after >= 2 && std::isfinite(lost_after)))
+    return Problem("dds.replay_learner_lost_after_s",
+                   "must be at least 2 seconds and finite: the roles hear from each other about "
+                   "once a second, so a shorter silence is no loss (got " + Num(lost_after) + ")");
   return std::nullopt;
 }
 
@@ -398,6 +403,11 @@ std::string FormatRunConfig(const config::RunConfig& config) {
 std::vector<int> HiddenSizes(const config::SacConfig& sac) {
   if (sac.hidden().empty()) return {64, 64};
   return {sac.hidden().begin(), sac.hidden().end()};
+}
+
+std::chrono::steady_clock::duration ReplayLearnerLostAfter(const config::RunConfig& config) {
+  return std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+      std::chrono::duration<double>(config.dds().replay_learner_lost_after_s()));
 }
 
 int MachineCores() { return static_cast<int>(std::max(1L, sysconf(_SC_NPROCESSORS_ONLN))); }

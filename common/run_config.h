@@ -2,6 +2,7 @@
 // The run configuration: a protobuf message read from text format (config.proto), checked
 // for consistency, with every error naming the file, the line and the field.
 
+#include <chrono>
 #include <optional>
 #include <stdexcept>
 #include <string>
@@ -61,5 +62,9 @@ std::string ResolveLearnerThreads(config::RunConfig& config, int parallel_runs);
 
 // The hidden sizes in force: sac.hidden, or [64, 64] when empty.
 std::vector<int> HiddenSizes(const config::SacConfig& sac);
+
+// dds.replay_learner_lost_after_s as a duration: the silence after which the replay takes the
+// learner for lost, and the learner and the actors the replay.
+std::chrono::steady_clock::duration ReplayLearnerLostAfter(const config::RunConfig& config);
 
 }  // namespace unthrottle

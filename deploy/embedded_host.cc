@@ -12,6 +12,7 @@
 #include "common/mutex.h"
 #include "common/role_context.h"
 #include "common/role_name.h"
+#include "common/run_config.h"
 #include "common/run_participant.h"
 #include "deploy/evaluator_service.h"
 #include "deploy/role_host.h"
@@ -28,12 +29,14 @@ std::function<void()> MakeRole(const RoleName& role, const RoleContext& context,
     case RoleKind::kReplay: {
       replay::ReplayServiceOptions options;
       options.restore = restore;
+      options.learner_lost_after = ReplayLearnerLostAfter(context.config);
       auto service = std::make_shared<replay::ReplayService>(context, options);
       return [service] { service->Run(); };
     }
     case RoleKind::kLearner: {
       learner::LearnerServiceOptions options;
       options.restore = restore;
+      options.replay_lost_after = ReplayLearnerLostAfter(context.config);
       auto service = std::make_shared<learner::LearnerService>(context, options);
       return [service] { service->Run(); };
     }
@@ -46,6 +49,7 @@ std::function<void()> MakeRole(const RoleName& role, const RoleContext& context,
     case RoleKind::kActor: {
       actors::ActorServiceOptions options;
       options.restore = restore;
+      options.replay_lost_after = ReplayLearnerLostAfter(context.config);
       auto service = std::make_shared<actors::ActorService>(context, role.actor_id(), options);
       return [service] { service->Run(); };
     }

@@ -55,9 +55,9 @@
 //   `sample_requests` (a restarted replay lost them), and when no batch came for
 //   LearnerCore::kRequestResend (a replay that has them pending ignores the repeat).
 // - The replay lost: no sample batch and no stats from it (it publishes stats about once a
-//   second, also while it waits) for replay_lost_after (60 s) while updates are still to do
-//   means its process or the network to its host is gone, and the run cannot go on
-//   (LearnerCore::ReplayLost). The learner writes a checkpoint, publishes
+//   second, also while it waits) for replay_lost_after (dds.replay_learner_lost_after_s, 60 s)
+//   while updates are still to do means its process or the network to its host is gone, and
+//   the run cannot go on (LearnerCore::ReplayLost). The learner writes a checkpoint, publishes
 //   Control STOP with the reason (every role that hears it ends; the launcher reports it as
 //   the run's error), and Run throws std::runtime_error with the same message.
 //   deploy/dds/README.md "Network faults" says why 60 s.
@@ -77,6 +77,7 @@
 #include <optional>
 
 #include "common/role_context.h"
+#include "common/run_config.h"
 #include "learner/backend.h"
 #include "learner/checkpoint_file.h"
 #include "learner/diagnostics.h"
@@ -91,7 +92,10 @@ struct LearnerServiceOptions {
   // Continue from the run's newest checkpoint (above); start afresh when there is none.
   bool restore = false;
   // No batch and no stats from the replay for this long: the replay is taken for lost (above).
-  std::chrono::steady_clock::duration replay_lost_after = std::chrono::seconds(60);
+  // dds.replay_learner_lost_after_s where the options are built from the config
+  // (learner/main.cc, deploy/embedded_host.cc).
+  std::chrono::steady_clock::duration replay_lost_after =
+      ReplayLearnerLostAfter(config::RunConfig::default_instance());
 };
 
 class LearnerService {

@@ -31,10 +31,10 @@
 //   back to are refused (beyond_credit_batches) and it starts over from what is stored
 //   (ReplayCore::DeclareLost).
 // - The learner heard from once (a sample request, or its stats) and then silent for
-//   learner_lost_after (60 s) while updates are still to be served is taken for lost: the
-//   run cannot go on without it. The replay publishes Control STOP with the reason (every
-//   role that hears it ends and logs it; the launcher reports it as the run's error), and Run
-//   throws std::runtime_error with the same message.
+//   learner_lost_after (dds.replay_learner_lost_after_s, 60 s) while updates are still to be
+//   served is taken for lost: the run cannot go on without it. The replay publishes Control
+//   STOP with the reason (every role that hears it ends and logs it; the launcher reports it
+//   as the run's error), and Run throws std::runtime_error with the same message.
 //
 // Each credit carries replay_instance (one value per start of this service) and
 // actor_persisted (the actor's transitions in the newest snapshot this service wrote or
@@ -48,6 +48,7 @@
 #include "common/interval_tally.h"
 #include "common/role_context.h"
 #include "common/role_name.h"
+#include "common/run_config.h"
 #include "proto/wire/pubsub.h"
 #include "proto/wire/waitset.h"
 #include "replay/replay_core.h"
@@ -62,10 +63,13 @@ struct ReplayServiceOptions {
   // Snapshot when Run returns because ctx.stop was set. The process main sets it: there only
   // SIGINT/SIGTERM set ctx.stop. A Control STOP (a finished run) never snapshots.
   bool snapshot_on_stop = false;
-  // How long an actor, or the learner, may be silent before it is taken for lost (above).
+  // How long an actor, or the learner, may be silent before it is taken for lost (above);
+  // the learner's from dds.replay_learner_lost_after_s where the options are built from the
+  // config (replay/main.cc, deploy/embedded_host.cc).
   std::chrono::steady_clock::duration actor_lost_after = std::chrono::seconds(10);
   std::chrono::steady_clock::duration actor_start_grace = std::chrono::seconds(60);
-  std::chrono::steady_clock::duration learner_lost_after = std::chrono::seconds(60);
+  std::chrono::steady_clock::duration learner_lost_after =
+      ReplayLearnerLostAfter(config::RunConfig::default_instance());
 };
 
 class ReplayService {

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <chrono>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -136,6 +137,21 @@ TEST(RunConfig, CrossFieldRuleNamesTheFieldItBlames) {
 TEST(RunConfig, UnknownDdsProfileIsRejected) {
   const std::string message = ErrorOf("dds { profile: \"fast\" }\n");
   EXPECT_NE(message.find("dds.profile"), std::string::npos) << message;
+}
+
+TEST(RunConfig, ReplayLearnerLostAfterIsSixtySecondsByDefaultAndAtLeastTwo) {
+  EXPECT_EQ(ReplayLearnerLostAfter(ParseRunConfig("", "run.cfg")), std::chrono::seconds(60));
+  EXPECT_EQ(ReplayLearnerLostAfter(
+                ParseRunConfig("dds { replay_learner_lost_after_s: 2.5 }\n", "run.cfg")),
+            std::chrono::milliseconds(2500));
+  for (const char* value : {"1.5", "-3", "inf", "nan"}) {
+    const std::string message =
+        ErrorOf(std::string("seed: 1\ndds { replay_learner_lost_after_s: ") + value + " }\n");
+    EXPECT_EQ(message.rfind("run.cfg:2:", 0), 0u) << message;
+    EXPECT_NE(message.find("dds.replay_learner_lost_after_s: must be at least 2 seconds"),
+              std::string::npos)
+        << message;
+  }
 }
 
 TEST(ApplyOverrides, SetsNestedScalarsAndReplacesLists) {
