@@ -5,6 +5,7 @@ add_executable(deploy_tests
   actor_restart_test.cc
   resume_test.cc
   fault_test.cc
+  role_stop_test.cc
   capacity_test.cc)
 target_link_libraries(deploy_tests PRIVATE unthrottle_deploy GTest::gtest_main)
 # Process mode starts the role executables from the test's own folder (build/bin); the resume
