@@ -58,5 +58,31 @@ TEST(OutboxTest, AfterSilenceEverySentMessageGoesOutAgainAtOnce) {
   EXPECT_EQ(box.TakeDue(start + seconds(12)).size(), 2u);
 }
 
+TEST(OutboxTest, TakeAllSentSendsEverySentMessageAtOnceAndRestartsTheSilence) {
+  Box box(Box::Resend::kAllAfterSilence, seconds(5));
+  const Box::Clock::time_point start{};
+  box.Progress(start);
+  box.AddSent(2, "two", start + seconds(1));
+  box.AddSent(1, "one", start + seconds(1));
+  box.Add(3, "three");  // queued: not sent yet, so not sent again
+  EXPECT_EQ(Texts(box.TakeAllSent(start + seconds(2))), (std::vector<std::string>{"one", "two"}))
+      << "no silence needed";
+  EXPECT_TRUE(box.HasQueued());
+  EXPECT_TRUE(box.TakeDue(start + seconds(6)).empty()) << "the silence counts from the resend";
+  EXPECT_EQ(box.TakeDue(start + seconds(7)).size(), 2u);
+  EXPECT_TRUE(box.Acknowledge(1));
+  EXPECT_EQ(Texts(box.TakeAllSent(start + seconds(8))), (std::vector<std::string>{"two"}));
+}
+
+TEST(OutboxTest, TakeAllSentOfAnEachOutboxRestartsEveryMessagesWait) {
+  Box box(Box::Resend::kEach, seconds(5));
+  const Box::Clock::time_point start{};
+  box.AddSent(1, "one", start);
+  box.AddSent(2, "two", start + seconds(4));
+  EXPECT_EQ(box.TakeAllSent(start + seconds(4)).size(), 2u);
+  EXPECT_TRUE(box.TakeDue(start + seconds(8)).empty()) << "each went out again at 4";
+  EXPECT_EQ(Texts(box.TakeDue(start + seconds(9))), (std::vector<std::string>{"one", "two"}));
+}
+
 }  // namespace
 }  // namespace unthrottle
