@@ -1,6 +1,6 @@
 # What the roles share that is not the wire: configuration, the run protocol's arithmetic, role
-# names, participant options, seeding, durable files, logging, role context; and the child
-# process with a piped stdout that tests and benchmarks start.
+# names, participant options, seeding, durable files, logging, role context, where this
+# binary is; and the child process with a piped stdout that tests and benchmarks start.
 find_package(spdlog REQUIRED)
 add_library(unthrottle_common STATIC
   child_process.cc
@@ -11,7 +11,8 @@ add_library(unthrottle_common STATIC
   run_config.cc
   run_participant.cc
   run_protocol.cc
-  seeding.cc)
+  seeding.cc
+  this_binary.cc)
 target_link_libraries(unthrottle_common PUBLIC unthrottle_messages unthrottle_wire spdlog::spdlog)
 
 # The shared body of the role executables' mains.

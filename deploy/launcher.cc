@@ -19,6 +19,7 @@
 #include "common/run_participant.h"
 #include "common/run_protocol.h"
 #include "common/seconds.h"
+#include "common/this_binary.h"
 #include "deploy/curve_file.h"
 #include "deploy/role_host.h"
 #include "deploy/run_folder.h"
@@ -42,12 +43,6 @@ constexpr std::chrono::seconds kSuspendTimeout{90};
 // How long a run waits after its final result for scheduled evaluations that were missed
 // (three of the learner's republishing intervals).
 constexpr std::chrono::seconds kMissingEvaluationsWait{15};
-
-std::filesystem::path DefaultBinDir() {
-  std::error_code error;
-  const auto self = std::filesystem::read_symlink("/proc/self/exe", error);
-  return error ? std::filesystem::path(".") : self.parent_path();
-}
 
 // What a restarted role continues from, for the fault report.
 std::string RestartAction(const std::string& role, const std::filesystem::path& run_dir) {
@@ -409,7 +404,7 @@ RunOutcome LaunchRun(const LaunchOptions& options) {
   const auto started = Clock::now();
   Launch launch(options, config, outcome);
   const HostSetup setup{config, outcome.run_dir,
-                        options.bin_dir.empty() ? DefaultBinDir() : options.bin_dir,
+                        options.bin_dir.empty() ? ThisBinaryDir() : options.bin_dir,
                         options.resume};
   std::unique_ptr<RoleHost> host =
       config.mode() == "process" ? MakeProcessHost(setup) : MakeEmbeddedHost(setup);

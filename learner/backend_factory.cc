@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "common/this_binary.h"
 #include "learner/backend.h"
 #include "learner/eigen/eigen_backend.h"
 #include "learner/torch/torch_backend.h"
@@ -20,12 +21,8 @@ namespace {
 std::vector<std::string> TorchModuleCandidates() {
   if (const char* chosen = std::getenv("UNTHROTTLE_TORCH_BACKEND"); chosen && *chosen)
     return {chosen};
-  std::vector<std::string> candidates;
-  std::error_code error;
-  const auto self = std::filesystem::read_symlink("/proc/self/exe", error);
-  if (!error) candidates.push_back((self.parent_path() / UNTHROTTLE_TORCH_BACKEND_FILE).string());
-  candidates.emplace_back(UNTHROTTLE_TORCH_BACKEND_MODULE);
-  return candidates;
+  return {(ThisBinaryDir() / UNTHROTTLE_TORCH_BACKEND_FILE).string(),
+          UNTHROTTLE_TORCH_BACKEND_MODULE};
 }
 
 // Loads the module once per process and keeps it (LibTorch is never unloaded).

@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "common/run_config.h"
+#include "common/this_binary.h"
 #include "deploy/launcher.h"
 #include "tests/actors/bridge_test_util.h"
 #include "tests/deploy/run_test_util.h"
@@ -68,7 +69,7 @@ int RunCommand(const std::vector<std::string>& argv, const std::filesystem::path
 
 TEST(BridgeRunTest, UnthrottleRunTrainsOnThePythonDoubleIntegratorLikeAnyLockstepRun) {
   TempDir dir("bridge-run");
-  const std::filesystem::path bin = std::filesystem::read_symlink("/proc/self/exe").parent_path();
+  const std::filesystem::path bin = ThisBinaryDir();
   {
     std::ofstream config(dir.path() / "python_toy.txtpb");
     config << FormatRunConfig(PythonToyRun());

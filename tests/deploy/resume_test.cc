@@ -16,6 +16,7 @@
 #include <thread>
 
 #include "common/run_config.h"
+#include "common/this_binary.h"
 #include "deploy/curve_file.h"
 #include "deploy/launcher.h"
 #include "learner/checkpoint_file.h"
@@ -163,7 +164,7 @@ int Wait(pid_t pid) {
 TEST(Resume, CtrlCToTheRunCommandSuspendsAndRunResumeFinishesBitIdentically) {
   Uninterrupted();
   TempDir dir("resume-cli");
-  const fs::path cli = fs::read_symlink("/proc/self/exe").parent_path() / "unthrottle";
+  const fs::path cli = ThisBinaryDir() / "unthrottle";
   const fs::path config = dir.path() / "toy.txtpb";
   {
     std::ofstream out(config);
@@ -189,7 +190,7 @@ TEST(Resume, CtrlCToTheRunCommandSuspendsAndRunResumeFinishesBitIdentically) {
 
 TEST(Resume, RunKilledOutrightResumesFromItsNewestStateAndCompletes) {
   TempDir dir("resume-killed");
-  const fs::path cli = fs::read_symlink("/proc/self/exe").parent_path() / "unthrottle";
+  const fs::path cli = ThisBinaryDir() / "unthrottle";
   config::RunConfig run_config = SmallToyRun(kSeed, kSteps, "process");
   run_config.mutable_sac()->set_checkpoint_every(100);
   run_config.mutable_replay()->set_snapshot_every_s(0.5);

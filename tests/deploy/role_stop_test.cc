@@ -15,6 +15,7 @@
 
 #include "common/child_process.h"
 #include "common/run_config.h"
+#include "common/this_binary.h"
 #include "deploy/curve_file.h"
 #include "tests/deploy/run_test_util.h"
 
@@ -37,8 +38,8 @@ TEST(RoleStop, AReplaySilentForTheLostTimeEndsTheRunCommandWithTheLearnersReason
   std::ofstream(config_file) << FormatRunConfig(config);
   const fs::path run_dir = dir.path() / "run";
   const fs::path log = dir.path() / "cli.log";
-  ChildProcess run({(fs::read_symlink("/proc/self/exe").parent_path() / "unthrottle").string(),
-                    "run", "--config", config_file.string(), "--run-dir", run_dir.string()},
+  ChildProcess run({(ThisBinaryDir() / "unthrottle").string(), "run", "--config",
+                    config_file.string(), "--run-dir", run_dir.string()},
                    /*extra_env=*/{}, log);
 
   // Once the run is under way (its first evaluation is in), the replay stops for good.

@@ -14,6 +14,7 @@
 #include "common/child_process.h"
 #include "common/run_config.h"
 #include "common/run_participant.h"
+#include "common/this_binary.h"
 #include "deploy/launcher.h"
 #include "deploy/run_folder.h"
 #include "deploy/serial_host.h"
@@ -237,7 +238,7 @@ TEST(SerialMode, StepTIsCollectedWithThePolicyOfUpdateTMinusLearningStarts) {
 // backend, LibTorch's OpenBLAS starts a pool of its own when it loads, which the run ends).
 TEST(SerialMode, ARunIsOneThread) {
   TempDir dir("serial-thread");
-  const fs::path cli = fs::read_symlink("/proc/self/exe").parent_path() / "unthrottle";
+  const fs::path cli = ThisBinaryDir() / "unthrottle";
   ChildProcess child({cli.string(), "run", "--run-dir", (dir.path() / "run").string(), "--set",
                       "mode=\"serial\"", "--set", "total_steps=6000", "--set",
                       "replay.learning_starts=300", "--set", "eval.eval_every=500", "--set",

@@ -15,6 +15,7 @@
 
 #include "common/child_process.h"
 #include "common/run_config.h"
+#include "common/this_binary.h"
 #include "deploy/curve_file.h"
 #include "deploy/launcher.h"
 #include "tests/deploy/run_test_util.h"
@@ -222,7 +223,7 @@ bool PanelDraws(const std::string& title, const std::string& tag) {
 
 TEST(TensorboardRun, PlotDrawsEveryPanelFromTheEventFile) {
   TempDir out("tb-plot");
-  const fs::path cli = fs::read_symlink("/proc/self/exe").parent_path() / "unthrottle";
+  const fs::path cli = ThisBinaryDir() / "unthrottle";
   const fs::path panels = out.path() / "panels.json";
   ChildProcess plot(
       {cli.string(), "plot", FinishedRun().string(), "--panels-out", panels.string()});

@@ -14,7 +14,7 @@ gtest_discover_tests(study_test)
 
 # The study command end to end, through the `unthrottle` executable beside the test.
 add_executable(study_command_test study_command_test.cc)
-target_link_libraries(study_command_test PRIVATE GTest::gtest_main)
+target_link_libraries(study_command_test PRIVATE unthrottle_common GTest::gtest_main)
 add_dependencies(study_command_test unthrottle unthrottle-actor unthrottle-replay
                  unthrottle-learner unthrottle-evaluator)
 gtest_discover_tests(study_command_test PROPERTIES TIMEOUT 600)

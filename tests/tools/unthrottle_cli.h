@@ -10,6 +10,8 @@
 #include <sstream>
 #include <string>
 
+#include "common/this_binary.h"
+
 namespace unthrottle::study {
 
 inline std::string Slurp(const std::filesystem::path& path) {
@@ -19,9 +21,7 @@ inline std::string Slurp(const std::filesystem::path& path) {
   return text.str();
 }
 
-inline std::filesystem::path Unthrottle() {
-  return std::filesystem::read_symlink("/proc/self/exe").parent_path() / "unthrottle";
-}
+inline std::filesystem::path Unthrottle() { return ThisBinaryDir() / "unthrottle"; }
 
 // Runs `unthrottle <args>` with its output in `log`; returns its exit status.
 inline int RunUnthrottle(const std::string& args, const std::filesystem::path& log) {

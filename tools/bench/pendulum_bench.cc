@@ -26,6 +26,7 @@
 
 #include "common/child_process.h"
 #include "common/run_config.h"
+#include "common/this_binary.h"
 #include "deploy/curve_file.h"
 
 int main(int argc, char** argv) {
@@ -52,8 +53,7 @@ int main(int argc, char** argv) {
   app.add_option("--seed", seed, "run seed")->capture_default_str();
   CLI11_PARSE(app, argc, argv);
 
-  const std::filesystem::path cli =
-      std::filesystem::read_symlink("/proc/self/exe").parent_path() / "unthrottle";
+  const std::filesystem::path cli = ThisBinaryDir() / "unthrottle";
   const std::filesystem::path out = "/tmp/unthrottle-bench-pendulum-" + std::to_string(getpid());
   const std::vector<std::string> command = {
       cli.string(),

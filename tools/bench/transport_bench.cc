@@ -32,6 +32,7 @@
 #include "proto/wire/pubsub.h"
 #include "proto/wire/waitset.h"
 #include "common/child_process.h"
+#include "common/this_binary.h"
 #include "unthrottle/messages.pb.h"
 
 namespace unthrottle::bench {
@@ -177,13 +178,6 @@ std::string RunId(const std::string& what) {
   return "bench-" + what + "-" + std::to_string(getpid());
 }
 
-std::string SelfPath() {
-  char path[PATH_MAX];
-  const ssize_t length = readlink("/proc/self/exe", path, sizeof(path) - 1);
-  if (length <= 0) throw std::runtime_error("cannot find this executable (/proc/self/exe)");
-  return std::string(path, static_cast<size_t>(length));
-}
-
 // The receiving side. Reports "received TOTAL measured N seconds T size S gaps G rejected R":
 // N messages arrived in the T seconds after the first one past the warm-up.
 template <class Msg>
@@ -256,7 +250,7 @@ Measurement MeasureOurs(const std::string& name, const Msg& message, bool batche
     wire::Publisher<Msg> publisher(participant, kDataTopic);
     wire::Publisher<msg::Control> done(participant, kDoneTopic);
     std::vector<std::string> receiver_args{
-        SelfPath(),       "--receive", name,
+        ThisBinary().string(),       "--receive", name,
         "--run",          run_id,      "--profile",
         settings.profile, "--warmup",  std::to_string(settings.warmup)};
     for (const std::string& peer : settings.peers) {

@@ -6,6 +6,9 @@
 #include <cstring>
 #include <filesystem>
 #include <iostream>
+#include <stdexcept>
+
+#include "common/this_binary.h"
 
 namespace unthrottle::tools {
 namespace {
@@ -24,9 +27,12 @@ void AddBenchOptions(CLI::App& command, BenchOptions& options) {
 }
 
 int RunBenchCommand(const BenchOptions& options, const char* argv0) {
-  std::error_code error;
-  auto self = std::filesystem::read_symlink("/proc/self/exe", error);
-  const auto dir = error ? std::filesystem::path(argv0).parent_path() : self.parent_path();
+  std::filesystem::path dir;
+  try {
+    dir = ThisBinaryDir();
+  } catch (const std::runtime_error&) {
+    dir = std::filesystem::path(argv0).parent_path();  // no /proc: where the shell found it
+  }
   const std::string executable = (dir / ("unthrottle-bench-" + options.name)).string();
   std::vector<std::string> args{executable};
   args.insert(args.end(), options.args.begin(), options.args.end());
