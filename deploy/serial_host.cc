@@ -10,7 +10,6 @@
 #include "common/role_name.h"
 #include "common/run_config.h"
 #include "common/seconds.h"
-#include "learner/batch.h"
 #include "learner/blas_info.h"
 #include "learner/checkpoint_file.h"
 #include "learner/run_backend.h"
@@ -39,7 +38,7 @@ SerialRun::SerialRun(const config::RunConfig& config, std::filesystem::path run_
       actor_(config, kActor, collector_.spec().obs_dim, collector_.spec().act_dim),
       replay_(config),
       learner_(config, /*repeat_requests=*/false),
-      backend_(learner::MakeRunBackend(config)),
+      trainer_(learner::MakeRunBackend(config), config.sac().batch_size()),
       checkpoints_(run_dir_),
       curve_(run_dir_ / "curve.csv"),
       stats_log_(run_dir_ / "stats.jsonl", std::ios::app),
@@ -63,7 +62,7 @@ RunOutcome SerialRun::Run(const std::function<void(const RunProgress&)>& on_prog
   // The learner's start: weights version 0 (the actor's first policy), its evaluations (step
   // 0, and those up to learning_starts), the first requests; then the replay's first credit.
   learner_.Start(Clock::now());
-  policy_.emplace(CurrentWeights());
+  policy_.emplace(trainer_.Weights(learner_.done()));
   for (uint64_t step : learner_.InitialEvaluations()) Evaluate(step, /*final=*/false);
   for (const msg::SampleRequest& request : learner_.OpenWindow(Clock::now())) Request(request);
   actor_.AcceptCredit(replay_.CreditFor(kActor), Clock::now());
@@ -104,7 +103,7 @@ RunOutcome SerialRun::Run(const std::function<void(const RunProgress&)>& on_prog
     spdlog::info("serial: interrupted after {} steps and {} updates", collector_.steps(),
                  learner_.done());
   }
-  checkpoints_.Write(*backend_, learner_, config_);
+  checkpoints_.Write(trainer_.backend(), learner_, config_);
   RecordStats(/*force=*/true);
   Report(/*force=*/true);
   outcome_.wall_s = Seconds(Clock::now() - started_);
@@ -153,24 +152,13 @@ bool SerialRun::Advance() {
 }
 
 void SerialRun::Apply(const msg::SampleBatch& batch) {
-  const learner::SacParams& params = backend_->params();
-  try {
-    const learner::BatchView view =
-        learner::ViewSampleBatch(batch, params.obs_dim, params.act_dim, config_.sac().batch_size());
-    diagnostics_.Add(backend_->Update(view));
-    learner_.CountTrained();
-  } catch (const learner::BatchError& error) {
-    // As the learner role does: the index counts as done without an update.
-    learner_.CountRejected();
-    spdlog::error("serial: rejected the batch for index {} (no update applied): {}",
-                  learner_.done(), error.what());
-  }
+  trainer_.TrainOrReject(batch, learner_);
   const learner::LearnerCore::AfterIndex after =
       learner_.FinishIndex(batch.env_steps(), Clock::now());
   if (after.request) Request(*after.request);
   for (uint64_t step : after.evaluations) Evaluate(step, /*final=*/false);
-  if (after.checkpoint) checkpoints_.Write(*backend_, learner_, config_);
-  if (after.weights) policy_->Load(CurrentWeights());
+  if (after.checkpoint) checkpoints_.Write(trainer_.backend(), learner_, config_);
+  if (after.weights) policy_->Load(trainer_.Weights(learner_.done()));
 }
 
 void SerialRun::Request(const msg::SampleRequest& request) {
@@ -178,19 +166,9 @@ void SerialRun::Request(const msg::SampleRequest& request) {
     throw std::logic_error("serial: the replay refused a request: " + *problem);
 }
 
-const msg::PolicyWeights& SerialRun::CurrentWeights() {
-  if (!exported_ || exported_->version() != learner_.done())
-    exported_ = backend_->ExportPolicy(learner_.done());
-  return *exported_;
-}
-
 void SerialRun::Evaluate(uint64_t env_step, bool final) {
-  msg::EvalSnapshot snapshot;
-  snapshot.set_env_step(env_step);
-  snapshot.set_update(learner_.done());
-  snapshot.set_final(final);
-  *snapshot.mutable_weights() = CurrentWeights();
-  msg::EvalResult result = EvaluateSnapshot(config_.env(), snapshot);
+  msg::EvalResult result =
+      EvaluateSnapshot(config_.env(), trainer_.Snapshot(env_step, final, learner_.done()));
   curve_.Append(result);
   tensorboard_.Record(result);
   tensorboard_.Flush();
@@ -225,14 +203,7 @@ void SerialRun::RecordStats(bool force) {
 
   msg::Stats& learner = all[1];
   learner.set_role(RoleName::Learner().str());
-  learner_.AddStats(learner);
-  auto& l = *learner.mutable_values();
-  l[stats::kUpdatesPerS] = rate(learner_.trained(), applied_at_last_stats_);
-  l[stats::kWeightsVersion] = static_cast<double>(policy_ ? policy_->version() : 0);
-  l["checkpoints"] = static_cast<double>(checkpoints_.written());
-  l["checkpoint_failures"] = static_cast<double>(checkpoints_.failures());
-  l["log_alpha"] = backend_->log_alpha();
-  diagnostics_.Flush(l);
+  trainer_.AddStats(learner_, checkpoints_, policy_ ? policy_->version() : 0, interval, learner);
 
   msg::Stats& actor = all[2];
   actor.set_role(RoleName::Actor(kActor).str());
@@ -264,7 +235,6 @@ void SerialRun::RecordStats(bool force) {
   tensorboard_.Flush();
   last_stats_ = now;
   steps_at_last_stats_ = collector_.steps();
-  applied_at_last_stats_ = learner_.trained();
 }
 
 void SerialRun::Report(bool force) {

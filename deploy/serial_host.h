@@ -10,9 +10,10 @@
 //            would send it (an episode ended, actor.flush_transitions, before it waits)
 //   sample   the actor waits for credit or weights: ReplayCore::ServeNext for each request
 //            the rate limiter allows
-//   update   LearnerCore::TakeNext, LearnerBackend::Update, LearnerCore::FinishIndex: the next
-//            request, the evaluations due (EvaluateSnapshot, appended to curve.csv), a
-//            checkpoint, the weights (the actor's policy loads version k)
+//   update   LearnerCore::TakeNext, Trainer::TrainOrReject (learner/train_step.h, as the
+//            learner role does), LearnerCore::FinishIndex: the next request, the evaluations
+//            due (EvaluateSnapshot, appended to curve.csv), a checkpoint, the weights (the
+//            actor's policy loads version k)
 //   credit   the replay's credit for actor 0 (ActorCore::AcceptCredit)
 //
 // In lockstep the wire only carries these messages, in an order the protocol fixes (the
@@ -53,8 +54,8 @@
 #include "deploy/tensorboard/run_recorder.h"
 #include "learner/backend.h"
 #include "learner/checkpoint_file.h"
-#include "learner/diagnostics.h"
 #include "learner/learner_core.h"
+#include "learner/train_step.h"
 #include "replay/replay_core.h"
 #include "unthrottle/config.pb.h"
 #include "unthrottle/messages.pb.h"
@@ -79,7 +80,7 @@ class SerialRun {
 
   // What the run holds, during (from on_progress) and after Run: for tests and debugging.
   const replay::ReplayCore& replay() const { return replay_; }
-  const learner::LearnerBackend& backend() const { return *backend_; }
+  const learner::LearnerBackend& backend() const { return trainer_.backend(); }
   const learner::LearnerCore& learner() const { return learner_; }
   uint64_t steps() const { return collector_.steps(); }
 
@@ -95,8 +96,6 @@ class SerialRun {
   void Apply(const msg::SampleBatch& batch);
   void Request(const msg::SampleRequest& request);
   void Evaluate(uint64_t env_step, bool final);
-  // The policy as version k = learner_.done(), exported once per version.
-  const msg::PolicyWeights& CurrentWeights();
   void RecordStats(bool force);
   void Report(bool force);
   std::string Stalled() const;
@@ -110,10 +109,9 @@ class SerialRun {
   actors::ActorCore actor_;
   replay::ReplayCore replay_;
   learner::LearnerCore learner_;
-  std::unique_ptr<learner::LearnerBackend> backend_;
+  learner::Trainer trainer_;
   learner::CheckpointWriter checkpoints_;
   std::optional<actors::EigenPolicy> policy_;
-  std::optional<msg::PolicyWeights> exported_;
 
   msg::TransitionBatch pending_;
   std::vector<msg::EpisodeSummary> ended_;
@@ -127,11 +125,9 @@ class SerialRun {
 
   // Counters for the stats.
   uint64_t episodes_ = 0;
-  learner::DiagnosticsAggregator diagnostics_;
   Clock::time_point last_stats_;
   Clock::time_point last_report_;
   uint64_t steps_at_last_stats_ = 0;
-  uint64_t applied_at_last_stats_ = 0;
 };
 
 }  // namespace unthrottle::deploy

@@ -30,6 +30,7 @@ add_library(unthrottle_learner STATIC
   learner_core.cc
   learner_service.cc
   run_backend.cc
+  train_step.cc
   eigen/actor_network.cc
   eigen/adam.cc
   eigen/critic_pair.cc

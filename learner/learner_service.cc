@@ -31,9 +31,8 @@ LearnerService::LearnerService(const RoleContext& context, LearnerServiceOptions
       options_(options),
       restored_(options.restore ? LoadCheckpointToRestore(context.run_dir, context.config)
                                 : std::nullopt),
-      backend_(MakeRunBackend(context.config, restored_)),
+      trainer_(MakeRunBackend(context.config, restored_), context.config.sac().batch_size()),
       core_(context.config, /*repeat_requests=*/options.restore),
-      batch_size_(context.config.sac().batch_size()),
       weights_(context.participant, wire::kWeightsTopic),
       requests_(context.participant, wire::kSampleRequestsTopic),
       snapshots_(context.participant, wire::kEvalSnapshotsTopic),
@@ -193,21 +192,7 @@ void LearnerService::ResendOutstandingRequests(int replay_readers) {
 }
 
 void LearnerService::Apply(const msg::SampleBatch& batch) {
-  const uint64_t k = core_.done();
-  try {
-    const BatchView view =
-        ViewSampleBatch(batch, backend_->params().obs_dim, backend_->params().act_dim, batch_size_);
-    diagnostics_.Add(backend_->Update(view));
-    core_.CountTrained();
-  } catch (const BatchError& error) {
-    core_.CountRejected();
-    if (core_.consecutive_rejections() > kMaxConsecutiveRejections)
-      throw std::runtime_error("learner: " + std::to_string(core_.consecutive_rejections()) +
-                               " rejected batches in a row, the last for index " +
-                               std::to_string(k) + ": " + error.what());
-    spdlog::error("learner: rejected the batch for index {} (no update applied): {}", k,
-                  error.what());
-  }
+  trainer_.TrainOrReject(batch, core_);
   const LearnerCore::AfterIndex after = core_.FinishIndex(batch.env_steps(), Clock::now());
   if (after.request) requests_.Publish(*after.request);
   for (uint64_t step : after.evaluations) QueueSnapshot(step, /*final=*/false);
@@ -223,25 +208,13 @@ void LearnerService::Apply(const msg::SampleBatch& batch) {
   if (after.weights) PublishWeights();
 }
 
-const msg::PolicyWeights& LearnerService::CurrentWeights() {
-  // Versions count this run's updates, so a version names one set of weights.
-  if (!exported_ || exported_->version() != core_.done())
-    exported_ = backend_->ExportPolicy(core_.done());
-  return *exported_;
-}
-
 void LearnerService::PublishWeights() {
-  weights_.Publish(CurrentWeights());
+  weights_.Publish(trainer_.Weights(core_.done()));
   weights_version_ = core_.done();
 }
 
 void LearnerService::QueueSnapshot(uint64_t env_step, bool final) {
-  msg::EvalSnapshot snapshot;
-  snapshot.set_env_step(env_step);
-  snapshot.set_update(core_.done());
-  snapshot.set_final(final);
-  *snapshot.mutable_weights() = CurrentWeights();
-  core_.QueueSnapshot(std::move(snapshot));
+  core_.QueueSnapshot(trainer_.Snapshot(env_step, final, core_.done()));
 }
 
 bool LearnerService::SendSnapshots() {
@@ -295,7 +268,7 @@ void LearnerService::Cut() {
 }
 
 void LearnerService::WriteCheckpoint(bool force) {
-  checkpoints_.Write(*backend_, core_, context_.config, force);
+  checkpoints_.Write(trainer_.backend(), core_, context_.config, force);
 }
 
 void LearnerService::MaybePublishStats(bool force) {
@@ -305,22 +278,14 @@ void LearnerService::MaybePublishStats(bool force) {
   msg::Stats stats;
   stats.set_role(RoleName::Learner().str());
   stats.set_wall_time_s(Seconds(now - started_));
-  core_.AddStats(stats);
+  trainer_.AddStats(core_, checkpoints_, weights_version_, interval, stats);
   auto& values = *stats.mutable_values();
-  values[stats::kUpdatesPerS] =
-      interval > 0 ? (core_.trained() - applied_at_last_stats_) / interval : 0;
   values[stats::kWaitFrac] = interval > 0 ? Seconds(waiting_) / interval : 0;
-  values[stats::kWeightsVersion] = static_cast<double>(weights_version_);
-  values["checkpoints"] = static_cast<double>(checkpoints_.written());
-  values["checkpoint_failures"] = static_cast<double>(checkpoints_.failures());
-  values["log_alpha"] = backend_->log_alpha();
   const wire::ReceiveStats& received = batches_.stats();
   values[stats::kBatchGaps] = static_cast<double>(received.gaps);
   values[stats::kBatchMalformed] = static_cast<double>(received.malformed);
-  diagnostics_.Flush(values);
   stats_.Publish(stats);
   last_stats_ = now;
-  applied_at_last_stats_ = core_.trained();
   waiting_ = Clock::duration::zero();
 }
 

@@ -22,8 +22,10 @@
 //   beyond U is never served (it needs more than T transitions), so either would stall the
 //   run; and in lockstep the actor needs version k before the replay can serve k + 1. The
 //   replay already refuses non-finite transitions at insertion, so this is a last guard; the
-//   run's stats show "applied_updates" = U - rejected. More than kMaxConsecutiveRejections
-//   rejections in a row end the role with an error (a replay that serves only garbage).
+//   run's stats show "applied_updates" = U - rejected. More than
+//   Trainer::kMaxConsecutiveRejections rejections in a row end the role with an error (a
+//   replay that serves only garbage). The step itself is Trainer (train_step.h), shared with
+//   serial mode.
 // - Stats about once per second: counters, throughput and the mean diagnostics since the
 //   previous publication (learner/diagnostics.h).
 // - Stops on Control STOP: writes a checkpoint and returns. Control CHECKPOINT writes one at
@@ -80,8 +82,8 @@
 #include "common/run_config.h"
 #include "learner/backend.h"
 #include "learner/checkpoint_file.h"
-#include "learner/diagnostics.h"
 #include "learner/learner_core.h"
+#include "learner/train_step.h"
 #include "proto/wire/pubsub.h"
 #include "unthrottle/checkpoint.pb.h"
 #include "unthrottle/messages.pb.h"
@@ -100,7 +102,6 @@ struct LearnerServiceOptions {
 
 class LearnerService {
  public:
-  static constexpr int kMaxConsecutiveRejections = 16;
   // How long the first publish on a data topic waits for its reader to match.
   static constexpr std::chrono::seconds kMatchTimeout{60};
 
@@ -131,8 +132,6 @@ class LearnerService {
   // Trains on the batch for index k = core_.done() (or rejects it) and does what follows it;
   // cuts the run instead of publishing weights k when a suspend is asked for.
   void Apply(const msg::SampleBatch& batch);
-  // The actor's weights as version k = core_.done(), exported once per version.
-  const msg::PolicyWeights& CurrentWeights();
   void PublishWeights();
   // Adds a snapshot of the current weights to those awaiting evaluation.
   void QueueSnapshot(uint64_t env_step, bool final);
@@ -153,9 +152,8 @@ class LearnerService {
   const LearnerServiceOptions options_;
   // Loaded when restoring (before the backend is built from it).
   std::optional<ckpt::Checkpoint> restored_;
-  std::unique_ptr<LearnerBackend> backend_;
+  Trainer trainer_;
   LearnerCore core_;
-  int batch_size_ = 0;
 
   wire::Publisher<msg::PolicyWeights> weights_;
   wire::Publisher<msg::SampleRequest> requests_;
@@ -172,15 +170,12 @@ class LearnerService {
   bool evaluator_seen_ = false;
   bool requests_matched_ = false;
   bool snapshots_matched_ = false;
-  std::optional<msg::PolicyWeights> exported_;
 
   // Stats.
   Clock::time_point started_;
   Clock::time_point last_stats_;
-  uint64_t applied_at_last_stats_ = 0;
   Clock::duration waiting_{0};
   uint64_t weights_version_ = 0;
-  DiagnosticsAggregator diagnostics_;
 };
 
 }  // namespace unthrottle::learner

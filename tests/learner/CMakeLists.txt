@@ -24,6 +24,12 @@ add_executable(unthrottle_learner_core_tests learner_core_test.cc)
 target_link_libraries(unthrottle_learner_core_tests PRIVATE unthrottle_learner GTest::gtest_main)
 gtest_discover_tests(unthrottle_learner_core_tests)
 
+# The step on each index's batch (train or reject), shared by the learner role and serial mode.
+add_executable(unthrottle_learner_train_step_tests train_step_test.cc)
+target_link_libraries(unthrottle_learner_train_step_tests PRIVATE unthrottle_learner
+  GTest::gtest_main)
+gtest_discover_tests(unthrottle_learner_train_step_tests)
+
 # The learner role over DDS against the test playing its counterparts.
 add_executable(unthrottle_learner_service_tests learner_service_test.cc)
 target_link_libraries(unthrottle_learner_service_tests PRIVATE unthrottle_learner GTest::gtest_main)

@@ -183,20 +183,9 @@ class Counterparts {
 
  private:
   msg::SampleBatch Batch(Rng& rng, uint64_t k, bool corrupt) {
-    const testing::OwnedBatch rows = testing::RandomBatch(rng, kBatch, kObs, kAct);
-    msg::SampleBatch batch;
-    batch.set_request_index(k);
-    batch.set_batch_size(kBatch);
-    batch.set_obs_dim(kObs);
-    batch.set_act_dim(kAct);
-    batch.set_env_steps(config_.replay().learning_starts() + k);
-    batch.mutable_obs()->Add(rows.obs.begin(), rows.obs.end());
-    batch.mutable_action()->Add(rows.action.begin(), rows.action.end());
-    batch.mutable_reward()->Add(rows.reward.begin(), rows.reward.end());
-    batch.mutable_next_obs()->Add(rows.next_obs.begin(), rows.next_obs.end());
-    batch.mutable_terminated()->Add(rows.terminated.begin(), rows.terminated.end());
-    batch.mutable_truncated()->Resize(kBatch, 0.0f);
-    batch.mutable_blame()->Add(rows.blame.begin(), rows.blame.end());
+    msg::SampleBatch batch =
+        testing::ToSampleBatch(testing::RandomBatch(rng, kBatch, kObs, kAct), kObs, kAct, k,
+                               config_.replay().learning_starts() + k);
     if (corrupt) batch.set_reward(3, std::numeric_limits<float>::quiet_NaN());
     return batch;
   }

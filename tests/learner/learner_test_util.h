@@ -5,6 +5,7 @@
 #include <google/protobuf/util/message_differencer.h>
 #include <gtest/gtest.h>
 
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -12,6 +13,7 @@
 #include "learner/backend.h"
 #include "unthrottle/checkpoint.pb.h"
 #include "unthrottle/config.pb.h"
+#include "unthrottle/messages.pb.h"
 
 namespace unthrottle::learner::testing {
 
@@ -39,6 +41,26 @@ inline OwnedBatch RandomBatch(Rng& rng, int size, int obs_dim, int act_dim, doub
   for (int i = 0; i < size; ++i) batch.terminated.push_back(rng.Uniform() < 0.1 ? 1.0f : 0.0f);
   for (int i = 0; i < size * act_dim; ++i)
     batch.blame.push_back(rng.Uniform() < blame_probability ? 1.0f : 0.0f);
+  return batch;
+}
+
+// `rows` as the replay serves them for request `index` (obs_dim and act_dim as drawn), none
+// truncated.
+inline msg::SampleBatch ToSampleBatch(const OwnedBatch& rows, int obs_dim, int act_dim,
+                                      uint64_t index, uint64_t env_steps) {
+  msg::SampleBatch batch;
+  batch.set_request_index(index);
+  batch.set_batch_size(rows.size);
+  batch.set_obs_dim(obs_dim);
+  batch.set_act_dim(act_dim);
+  batch.set_env_steps(env_steps);
+  batch.mutable_obs()->Add(rows.obs.begin(), rows.obs.end());
+  batch.mutable_action()->Add(rows.action.begin(), rows.action.end());
+  batch.mutable_reward()->Add(rows.reward.begin(), rows.reward.end());
+  batch.mutable_next_obs()->Add(rows.next_obs.begin(), rows.next_obs.end());
+  batch.mutable_terminated()->Add(rows.terminated.begin(), rows.terminated.end());
+  batch.mutable_truncated()->Resize(rows.size, 0.0f);
+  batch.mutable_blame()->Add(rows.blame.begin(), rows.blame.end());
   return batch;
 }
 
