@@ -235,6 +235,9 @@ std::optional<FieldProblem> FindProblem(const config::RunConfig& c) {
     return Problem("dds.replay_learner_lost_after_s",
                    "must be at least 2 seconds and finite: the roles hear from each other about "
                    "once a second, so a shorter silence is no loss (got " + Num(lost_after) + ")");
+  const std::string& transport = c.dds().embedded_transport();
+  if (transport != "in_process" && transport != "dds")
+    return Problem("dds.embedded_transport", "must be in_process or dds (got \"" + transport + "\")");
   return std::nullopt;
 }
 

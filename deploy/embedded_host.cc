@@ -1,5 +1,7 @@
-// Embedded mode: every role is a thread of this process with a DDS participant of its own,
-// over the same topics as in process mode; Cyclone delivers between them without the network.
+// Embedded mode: every role is a thread of this process with a participant of its own, over
+// the same topics as in process mode. With dds.embedded_transport "in_process" the pipeline's
+// topics (wire::kInProcessTopics) go over the run's in-process bus, the rest over DDS, where
+// Cyclone delivers between the roles without the network and the monitor can watch.
 
 #include <spdlog/spdlog.h>
 
@@ -17,6 +19,7 @@
 #include "deploy/evaluator_service.h"
 #include "deploy/role_host.h"
 #include "learner/learner_service.h"
+#include "proto/wire/topics.h"
 #include "replay/replay_service.h"
 
 namespace unthrottle::deploy {
@@ -134,8 +137,13 @@ class EmbeddedHost : public RoleHost {
   void Add(const RoleName& name) UNTHROTTLE_EXCLUDES(mutex_) {
     auto role = std::make_unique<Role>();
     role->name = name.str();
-    role->participant =
-        std::make_unique<wire::Participant>(RunParticipant(setup_.config, role->name));
+    wire::ParticipantOptions options = RunParticipant(setup_.config, role->name);
+    // The roles are all here: the pipeline's topics need not leave the process.
+    if (setup_.config.dds().embedded_transport() == "in_process") {
+      for (const wire::TopicSpec& topic : wire::kInProcessTopics)
+        options.in_process_topics.push_back(topic.name);
+    }
+    role->participant = std::make_unique<wire::Participant>(options);
     role->context = std::make_unique<RoleContext>(
         RoleContext{setup_.config, *role->participant, setup_.run_dir, stop_});
     std::function<void()> run = MakeRole(name, *role->context, setup_.restore);

@@ -38,6 +38,7 @@ add_library(unthrottle_wire STATIC
   wire/domain_config.cc
   wire/envelope_cdr.cc
   wire/hop_times.cc
+  wire/in_process_bus.cc
   wire/participant.cc
   wire/qos.cc
   wire/raw_endpoint.cc

@@ -86,6 +86,14 @@ Participant::Participant(const ParticipantOptions& options)
     throw WireError("run " + options_.run_id +
                     ": cannot create the DDS participant: " + dds_strretcode(error));
   }
+  if (!options_.in_process_topics.empty()) bus_ = InProcessBus::Of(options_.run_id);
+}
+
+InProcessTopic* Participant::InProcess(const TopicSpec& topic) const {
+  if (!bus_) return nullptr;
+  for (const std::string& name : options_.in_process_topics)
+    if (name == topic.name) return &bus_->Topic(name);
+  return nullptr;
 }
 
 Participant::~Participant() {

@@ -12,8 +12,12 @@
 
 #include <dds/dds.h>
 
+#include <memory>
 #include <string>
 #include <vector>
+
+#include "proto/wire/in_process_bus.h"
+#include "proto/wire/topics.h"
 
 namespace unthrottle::wire {
 
@@ -30,6 +34,11 @@ struct ParticipantOptions {
   std::vector<std::string> peers;
   // The DDS domain on the network (port numbers derive from it), 0 to 230.
   int domain_id = 0;
+  // Topics (by name) this participant's endpoints carry on the run's in-process bus instead
+  // of DDS (in_process_bus.h): they meet only the endpoints of participants of the same run
+  // in this process that name the topic too. Embedded mode names the run's pipeline topics
+  // (kInProcessTopics, topics.h).
+  std::vector<std::string> in_process_topics;
 };
 
 class Participant {
@@ -45,12 +54,15 @@ class Participant {
   dds_entity_t handle() const { return participant_; }
   // The in-process domain this participant was created in (shared with the run's others).
   dds_domainid_t local_domain() const { return local_domain_; }
+  // The run's in-process bus topic `topic` travels on, or null if it travels on DDS.
+  InProcessTopic* InProcess(const TopicSpec& topic) const;
 
  private:
   ParticipantOptions options_;
   std::string domain_key_;
   dds_domainid_t local_domain_ = 0;
   dds_entity_t participant_ = 0;
+  std::shared_ptr<InProcessBus> bus_;  // null unless options name in-process topics
 };
 
 }  // namespace unthrottle::wire

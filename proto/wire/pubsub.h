@@ -29,16 +29,14 @@ class Publisher {
   Publisher(Participant& participant, const TopicSpec& topic) : writer_(participant, topic) {}
   // Sends at once. See RawWriter::Write for blocking and errors.
   void Publish(const Msg& message) {
-    const auto started = std::chrono::steady_clock::now();
-    const std::string_view bytes = Serialise(message);
-    writer_.Write(MessageTypeIdOf<Msg>(), bytes, std::chrono::steady_clock::now() - started);
+    const Serialised serialised = TimedSerialise(message);
+    writer_.Write(MessageTypeIdOf<Msg>(), serialised.bytes, serialised.took);
   }
   // May wait to share a datagram with the next ones until Flush() or the next Publish(); see
   // RawWriter::WriteBatched. For bursts of small messages (credits to every actor).
   void PublishBatched(const Msg& message) {
-    const auto started = std::chrono::steady_clock::now();
-    const std::string_view bytes = Serialise(message);
-    writer_.WriteBatched(MessageTypeIdOf<Msg>(), bytes, std::chrono::steady_clock::now() - started);
+    const Serialised serialised = TimedSerialise(message);
+    writer_.WriteBatched(MessageTypeIdOf<Msg>(), serialised.bytes, serialised.took);
   }
   void Flush() { writer_.Flush(); }
   uint64_t published() const { return writer_.written(); }
@@ -51,16 +49,22 @@ class Publisher {
   const TopicSpec& topic() const { return writer_.topic(); }
 
  private:
+  struct Serialised {
+    std::string_view bytes;
+    std::chrono::nanoseconds took;  // for the topic's HopTimes
+  };
   // Into a buffer kept between publishes (no allocation, and unlike std::string::resize no
-  // zero-filling of what is overwritten anyway).
-  std::string_view Serialise(const Msg& message) {
+  // zero-filling of what is overwritten anyway); valid until the next call.
+  Serialised TimedSerialise(const Msg& message) {
+    const auto started = std::chrono::steady_clock::now();
     const size_t size = message.ByteSizeLong();
     if (size > capacity_) {
       capacity_ = size + size / 4;
       buffer_ = std::make_unique<uint8_t[]>(capacity_);
     }
     message.SerializeWithCachedSizesToArray(buffer_.get());
-    return std::string_view(reinterpret_cast<const char*>(buffer_.get()), size);
+    return {std::string_view(reinterpret_cast<const char*>(buffer_.get()), size),
+            std::chrono::steady_clock::now() - started};
   }
 
   RawWriter writer_;
@@ -100,7 +104,10 @@ class Subscriber {
   const ReceiveStats& stats() const { return reader_.stats(); }
   // Every writer seen so far with its last sequence number and gaps.
   std::vector<WriterRecord> Writers() const { return reader_.Writers(); }
+  // The DDS reader; 0 for an in-process one.
   dds_entity_t reader() const { return reader_.reader(); }
+  // What a WaitSet watches.
+  const RawReader& raw() const { return reader_; }
   int MatchedWriters() const { return reader_.MatchedWriters(); }
   const TopicSpec& topic() const { return reader_.topic(); }
 

@@ -49,7 +49,14 @@ dds_entity_t CreateTopic(const Participant& participant, const TopicSpec& topic)
 }  // namespace
 
 RawWriter::RawWriter(Participant& participant, const TopicSpec& topic)
-    : participant_(participant), topic_spec_(topic), hop_times_(HopCountersOf(topic.name)) {
+    : participant_(participant),
+      topic_spec_(topic),
+      hop_times_(HopCountersOf(topic.name)),
+      in_process_(participant.InProcess(topic)) {
+  if (in_process_ != nullptr) {
+    in_process_id_ = in_process_->AddWriter();
+    return;
+  }
   try {
     topic_ = CreateTopic(participant, topic);
     publisher_ = dds_create_publisher(participant.handle(),
@@ -69,6 +76,10 @@ RawWriter::RawWriter(Participant& participant, const TopicSpec& topic)
 RawWriter::~RawWriter() { Release(); }
 
 void RawWriter::Release() {
+  if (in_process_ != nullptr) {
+    in_process_->RemoveWriter(in_process_id_);
+    return;
+  }
   if (statistics_ != nullptr) dds_delete_statistics(statistics_);
   // What WriteBatched left waiting goes out; Cyclone lingers to deliver what is unacknowledged.
   if (writer_ > 0) Flush();
@@ -88,13 +99,22 @@ void RawWriter::WriteBatched(uint32_t type, std::string_view payload,
 
 // The domain batches writes (DomainConfig sets Internal/WriteBatch), so dds_write only queues
 // the datagram; dds_write_flush sends it.
-void RawWriter::Flush() { dds_write_flush(writer_); }
+void RawWriter::Flush() {
+  if (in_process_ == nullptr) dds_write_flush(writer_);
+}
 
 void RawWriter::WriteEnvelope(uint32_t type, std::string_view payload,
                               std::chrono::nanoseconds encode) {
   if (payload.size() > std::numeric_limits<uint32_t>::max())
     throw WireError(std::string("topic ") + topic_spec_.name + ": payload of " +
                     std::to_string(payload.size()) + " bytes is over 4 GiB");
+  if (in_process_ != nullptr) {
+    const auto write_started = std::chrono::steady_clock::now();
+    ++sequence_;
+    WriteInProcess(type, payload);
+    hop_times_.AddWrite(encode, std::chrono::steady_clock::now() - write_started);
+    return;
+  }
   unthrottle_wire_Envelope envelope{};
   // Cyclone only reads the sample; the casts drop const for its C struct.
   envelope.run_id = const_cast<char*>(participant_.run_id().c_str());
@@ -109,17 +129,54 @@ void RawWriter::WriteEnvelope(uint32_t type, std::string_view payload,
   const auto write_started = std::chrono::steady_clock::now();
   const dds_return_t result = dds_write(writer_, &envelope);
   hop_times_.AddWrite(encode, std::chrono::steady_clock::now() - write_started);
-  if (result == DDS_RETCODE_TIMEOUT) {
-    throw WireError(std::string("topic ") + topic_spec_.name + ": publish #" +
-                    std::to_string(sequence_) + " could not complete within " +
-                    std::to_string(topic_spec_.max_blocking.count()) +
-                    " ms: readers full or not acknowledging (matched readers: " +
-                    std::to_string(MatchedReaders()) + ")");
-  }
+  if (result == DDS_RETCODE_TIMEOUT) ThrowTimedOut();
   if (result < 0) throw WireError(Failure(topic_spec_, "dds_write", result));
 }
 
+void RawWriter::ThrowTimedOut() const {
+  throw WireError(std::string("topic ") + topic_spec_.name + ": publish #" +
+                  std::to_string(sequence_) + " could not complete within " +
+                  std::to_string(topic_spec_.max_blocking.count()) +
+                  " ms: readers full or not acknowledging (matched readers: " +
+                  std::to_string(MatchedReaders()) + ")");
+}
+
+void RawWriter::WriteInProcess(uint32_t type, std::string_view payload) {
+  const auto started = std::chrono::steady_clock::now();
+  auto message = std::make_shared<InProcessMessage>();
+  message->writer = in_process_id_;
+  message->sender = participant_.sender();
+  message->sequence = sequence_;
+  message->type = type;
+  message->payload.assign(payload);
+  message->written = started;
+  const InProcessSample sample = std::move(message);
+  const auto readers =
+      in_process_->Route(sample, /*keep=*/topic_spec_.kind == TopicKind::kLatestState);
+  // A keep-last writer never waits for its readers (topics.h, writer_depth).
+  const bool may_block = topic_spec_.kind == TopicKind::kData && topic_spec_.writer_depth == 0;
+  const auto deadline = started + topic_spec_.max_blocking;
+  bool throttled = false;
+  bool timed_out = false;
+  for (const auto& reader : *readers) {
+    bool blocked = false;
+    timed_out =
+        reader->Add(sample, may_block, deadline, blocked) == InProcessHistory::Push::kTimedOut;
+    throttled = throttled || blocked;
+    if (timed_out) break;
+  }
+  if (throttled) {
+    ++in_process_statistics_.throttle_count;
+    in_process_statistics_.throttled_ns +=
+        static_cast<uint64_t>(std::chrono::duration_cast<std::chrono::nanoseconds>(
+                                  std::chrono::steady_clock::now() - started)
+                                  .count());
+  }
+  if (timed_out) ThrowTimedOut();
+}
+
 WriterStatistics RawWriter::Statistics() const {
+  if (in_process_ != nullptr) return in_process_statistics_;
   const dds_return_t refreshed = dds_refresh_statistics(statistics_);
   if (refreshed < 0) throw WireError(Failure(topic_spec_, "writer statistics", refreshed));
   WriterStatistics result;
@@ -133,6 +190,7 @@ WriterStatistics RawWriter::Statistics() const {
 }
 
 int RawWriter::MatchedReaders() const {
+  if (in_process_ != nullptr) return in_process_->readers();
   dds_publication_matched_status_t status;
   const dds_return_t result = dds_get_publication_matched_status(writer_, &status);
   if (result < 0) throw WireError(Failure(topic_spec_, "matched readers", result));
@@ -140,6 +198,7 @@ int RawWriter::MatchedReaders() const {
 }
 
 bool RawWriter::WaitForAcknowledgments(std::chrono::nanoseconds timeout) {
+  if (in_process_ != nullptr) return true;
   Flush();
   const dds_return_t result = dds_wait_for_acks(writer_, timeout.count());
   if (result == DDS_RETCODE_TIMEOUT) return false;
@@ -152,7 +211,16 @@ RawReader::RawReader(Participant& participant, const TopicSpec& topic, uint32_t 
     : participant_(participant),
       topic_spec_(topic),
       expected_type_(expected_type),
-      hop_times_(kind == ReaderKind::kMember ? &HopCountersOf(topic.name) : nullptr) {
+      hop_times_(kind == ReaderKind::kMember ? &HopCountersOf(topic.name) : nullptr),
+      in_process_(participant.InProcess(topic)) {
+  if (in_process_ != nullptr) {
+    guard_ = dds_create_guardcondition(participant.handle());
+    if (guard_ < 0) throw WireError(Failure(topic, "cannot create a guard condition", guard_));
+    history_ = std::make_shared<InProcessHistory>(topic, kind, guard_);
+    in_process_->AddReader(history_, /*late_joiner=*/kind == ReaderKind::kMember &&
+                                         topic.kind == TopicKind::kLatestState);
+    return;
+  }
   try {
     topic_ = CreateTopic(participant, topic);
     subscriber_ = dds_create_subscriber(participant.handle(),
@@ -176,6 +244,12 @@ RawReader::RawReader(Participant& participant, const TopicSpec& topic, uint32_t 
 RawReader::~RawReader() { Release(); }
 
 void RawReader::Release() {
+  if (in_process_ != nullptr) {
+    in_process_->RemoveReader(history_.get());
+    history_->Close();  // a writer still routing to it goes on
+    dds_delete(guard_);
+    return;
+  }
   if (waitset_ > 0) dds_delete(waitset_);
   if (subscriber_ > 0) dds_delete(subscriber_);  // and its reader and read condition
   if (topic_ > 0) dds_delete(topic_);
@@ -204,6 +278,7 @@ bool RawReader::CheckSequence(dds_instance_handle_t writer, std::string_view sen
 bool RawReader::Take(std::chrono::nanoseconds timeout,
                      const std::function<bool(const EnvelopeView&)>& parse) {
   const auto deadline = std::chrono::steady_clock::now() + timeout;
+  if (in_process_ != nullptr) return TakeInProcess(deadline, parse);
   for (;;) {
     ddsi_serdata* serdata = nullptr;
     dds_sample_info_t info;
@@ -239,28 +314,48 @@ bool RawReader::Take(std::chrono::nanoseconds timeout,
       ++stats_.truncated;
       continue;
     }
-    if (envelope->type != expected_type_) {
-      ++stats_.wrong_type;
-      continue;
-    }
     const EnvelopeView view{envelope->sender, envelope->sequence, envelope->type, envelope->payload,
                             envelope->payload_length};
-    const auto parse_started = std::chrono::steady_clock::now();
-    if (!parse(view)) {
-      ++stats_.malformed;
-      continue;
-    }
-    if (hop_times_ != nullptr)
-      hop_times_->AddTake(std::chrono::nanoseconds(dds_time() - info.source_timestamp),
-                          std::chrono::steady_clock::now() - parse_started);
-    ++stats_.received;
-    return true;
+    if (Deliver(view, std::chrono::nanoseconds(dds_time() - info.source_timestamp), parse))
+      return true;
   }
+}
+
+bool RawReader::TakeInProcess(std::chrono::steady_clock::time_point deadline,
+                              const std::function<bool(const EnvelopeView&)>& parse) {
+  for (;;) {
+    const InProcessSample sample = history_->Take(deadline);
+    if (!sample) return false;
+    // The bus carries only this run's envelopes, whole: nothing foreign or truncated.
+    if (!CheckSequence(sample->writer, sample->sender, sample->sequence)) continue;
+    const EnvelopeView view{sample->sender, sample->sequence, sample->type,
+                            reinterpret_cast<const uint8_t*>(sample->payload.data()),
+                            sample->payload.size()};
+    if (Deliver(view, std::chrono::steady_clock::now() - sample->written, parse)) return true;
+  }
+}
+
+bool RawReader::Deliver(const EnvelopeView& view, std::chrono::nanoseconds transit,
+                        const std::function<bool(const EnvelopeView&)>& parse) {
+  if (view.type != expected_type_) {
+    ++stats_.wrong_type;
+    return false;
+  }
+  const auto parse_started = std::chrono::steady_clock::now();
+  if (!parse(view)) {
+    ++stats_.malformed;
+    return false;
+  }
+  if (hop_times_ != nullptr)
+    hop_times_->AddTake(transit, std::chrono::steady_clock::now() - parse_started);
+  ++stats_.received;
+  return true;
 }
 
 std::vector<WriterRecord> RawReader::Writers() const { return writers_; }
 
 int RawReader::MatchedWriters() const {
+  if (in_process_ != nullptr) return in_process_->writers();
   dds_subscription_matched_status_t status;
   const dds_return_t result = dds_get_subscription_matched_status(reader_, &status);
   if (result < 0) throw WireError(Failure(topic_spec_, "matched writers", result));

@@ -1,7 +1,10 @@
 #pragma once
 // The untyped writer and reader of envelopes. Publisher<Msg> and Subscriber<Msg> are thin
 // typed layers over these; everything DDS-specific (QoS, partitions, sequence numbers, gap
-// counting, rejection of bad envelopes) happens here.
+// counting, rejection of bad envelopes) happens here. An endpoint of a topic its participant
+// carries in-process (ParticipantOptions::in_process_topics) uses the run's in-process bus
+// instead of DDS (in_process_bus.h says how it keeps the topic's QoS), with the same
+// sequence numbers, gap and rejection counts, hop times and matched counts.
 //
 // Neither class is thread-safe: one thread uses an endpoint (several endpoints of one
 // Participant may be used from different threads).
@@ -13,17 +16,20 @@
 #include <cstdint>
 #include <functional>
 #include <map>
+#include <memory>
 #include <string>
 #include <string_view>
 #include <vector>
 
 #include "proto/wire/hop_times.h"
+#include "proto/wire/in_process_bus.h"
 #include "proto/wire/participant.h"
 #include "proto/wire/topics.h"
 
 namespace unthrottle::wire {
 
 // Cyclone's own counters of one writer, since it was created.
+// In-process: nothing is resent; throttled writes are those that waited for a full reader.
 struct WriterStatistics {
   uint64_t retransmitted_bytes = 0;  // resent after readers reported them missing
   uint32_t throttle_count = 0;       // writes that blocked on unacknowledged data
@@ -51,19 +57,23 @@ class RawWriter {
   // of small messages at the price of latency. Local readers get it at once either way.
   void WriteBatched(uint32_t type, std::string_view payload,
                     std::chrono::nanoseconds encode = std::chrono::nanoseconds(0));
-  // Sends what WriteBatched left waiting.
+  // Sends what WriteBatched left waiting (in-process: nothing ever waits).
   void Flush();
   uint64_t written() const { return sequence_; }
   // Readers currently matched (for start-up synchronisation, see WaitForMatched).
   int MatchedReaders() const;
   // Blocks until every matched reader acknowledged everything written, at most `timeout`;
-  // false on timeout. Flushes first. For a clean exit after the last write.
+  // false on timeout. Flushes first. For a clean exit after the last write. In-process a
+  // write is in its readers' histories when it returns: true at once.
   bool WaitForAcknowledgments(std::chrono::nanoseconds timeout);
   WriterStatistics Statistics() const;
   const TopicSpec& topic() const { return topic_spec_; }
+  bool in_process() const { return in_process_ != nullptr; }
 
  private:
   void WriteEnvelope(uint32_t type, std::string_view payload, std::chrono::nanoseconds encode);
+  void WriteInProcess(uint32_t type, std::string_view payload);
+  [[noreturn]] void ThrowTimedOut() const;
   // Deletes what the constructor created (also after it failed half-way).
   void Release();
 
@@ -75,6 +85,9 @@ class RawWriter {
   struct dds_statistics* statistics_ = nullptr;
   uint64_t sequence_ = 0;
   HopCounters& hop_times_;
+  InProcessTopic* in_process_ = nullptr;  // null on DDS
+  uint64_t in_process_id_ = 0;
+  WriterStatistics in_process_statistics_;
 };
 
 struct ReceiveStats {
@@ -97,8 +110,8 @@ struct WriterRecord {
   uint64_t gaps = 0;  // or superseded samples, for kLatestState
 };
 
-// An accepted envelope; the payload points into DDS's buffer and is valid only during the
-// callback that receives it.
+// An accepted envelope; the payload points into DDS's (or the bus's) buffer and is valid only
+// during the callback that receives it.
 struct EnvelopeView {
   std::string_view sender;
   uint64_t sequence = 0;
@@ -126,7 +139,12 @@ class RawReader {
   const ReceiveStats& stats() const { return stats_; }
   // Every writer seen so far, in the order first seen.
   std::vector<WriterRecord> Writers() const;
+  // The DDS reader; 0 for an in-process one.
   dds_entity_t reader() const { return reader_; }
+  // In-process: a guard condition of the participant, triggered while the reader holds a
+  // sample (what a read condition is to a DDS reader; WaitSet attaches it). 0 on DDS.
+  dds_entity_t guard_condition() const { return guard_; }
+  bool in_process() const { return history_ != nullptr; }
   // Writers currently matched.
   int MatchedWriters() const;
   const TopicSpec& topic() const { return topic_spec_; }
@@ -135,6 +153,12 @@ class RawReader {
   void Release();
   // Sequence bookkeeping for one envelope; false if it is a duplicate.
   bool CheckSequence(dds_instance_handle_t writer, std::string_view sender, uint64_t sequence);
+  // The rest of the checks, for an envelope whose sequence number passed: type, then
+  // `parse`; counts it and its hop times if accepted.
+  bool Deliver(const EnvelopeView& view, std::chrono::nanoseconds transit,
+               const std::function<bool(const EnvelopeView&)>& parse);
+  bool TakeInProcess(std::chrono::steady_clock::time_point deadline,
+                     const std::function<bool(const EnvelopeView&)>& parse);
 
   Participant& participant_;
   TopicSpec topic_spec_;
@@ -147,7 +171,10 @@ class RawReader {
   std::map<dds_instance_handle_t, size_t> writer_index_;
   std::vector<WriterRecord> writers_;
   ReceiveStats stats_;
-  HopCounters* hop_times_;  // null for an observer, which is not on any role's path
+  HopCounters* hop_times_;                // null for an observer, which is not on any role's path
+  InProcessTopic* in_process_ = nullptr;  // null on DDS
+  std::shared_ptr<InProcessHistory> history_;
+  dds_entity_t guard_ = 0;
 };
 
 }  // namespace unthrottle::wire

@@ -72,4 +72,12 @@ inline constexpr TopicSpec kEvalResultsTopic{"eval_results", TopicKind::kData};
 inline constexpr TopicSpec kStatsTopic{"stats", TopicKind::kData};
 inline constexpr TopicSpec kControlTopic{"control", TopicKind::kData};
 
+// The topics that stay between a run's roles: no observer outside the run (the monitor, the
+// launcher) reads them, so embedded mode may carry them on the in-process bus
+// (ParticipantOptions::in_process_topics). stats, episodes, eval_results and control stay on
+// DDS, where the monitor watches them.
+inline constexpr TopicSpec kInProcessTopics[] = {kWeightsTopic,       kCreditTopic,
+                                                 kTransitionsTopic,   kSampleRequestsTopic,
+                                                 kSampleBatchesTopic, kEvalSnapshotsTopic};
+
 }  // namespace unthrottle::wire

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "proto/wire/participant.h"
+#include "proto/wire/raw_endpoint.h"
 
 namespace unthrottle::wire {
 
@@ -20,13 +21,14 @@ class WaitSet {
   WaitSet(const WaitSet&) = delete;
   WaitSet& operator=(const WaitSet&) = delete;
 
-  // Watches a subscriber (anything with reader()), which must outlive this WaitSet or be
-  // detached by destroying it. Returns its index among those attached: 0, 1, ...
+  // Watches a subscriber (anything with raw(), a RawReader), on DDS or in-process (its guard
+  // condition), which must outlive this WaitSet or be detached by destroying it. Returns its
+  // index among those attached: 0, 1, ...
   template <class Subscriber>
   size_t Attach(const Subscriber& subscriber) {
-    return AttachReader(subscriber.reader());
+    return AttachReader(subscriber.raw());
   }
-  size_t AttachReader(dds_entity_t reader);
+  size_t AttachReader(const RawReader& reader);
 
   // Blocks until at least one attached subscriber holds samples (valid or not: Poll may
   // still find nothing valid) or `timeout` passes. Returns the indices of those holding
@@ -35,7 +37,9 @@ class WaitSet {
 
  private:
   dds_entity_t waitset_ = 0;
+  // The read conditions made for DDS readers (an in-process reader's guard is its own).
   std::vector<dds_entity_t> conditions_;
+  size_t attached_ = 0;
 };
 
 }  // namespace unthrottle::wire

@@ -1,5 +1,6 @@
-# The wire layer: participants and domains, QoS, typed pub/sub, rejection and gap counting,
-# run isolation, and two-process exchanges through the wire_peer helper.
+# The wire layer: participants and domains, QoS, typed pub/sub (on DDS and in-process),
+# rejection and gap counting, run isolation, and two-process exchanges through the wire_peer
+# helper.
 add_library(unthrottle_wire_test_support STATIC fixtures.cc)
 target_link_libraries(unthrottle_wire_test_support PUBLIC unthrottle_wire)
 
@@ -10,6 +11,7 @@ add_executable(wire_tests
   domain_config_test.cc
   envelope_cdr_test.cc
   hop_times_test.cc
+  in_process_test.cc
   participant_test.cc
   pubsub_test.cc
   rejection_test.cc

@@ -1,8 +1,9 @@
 // End-to-end throughput of a toy run on the real distributed system: per arm (the toy study's
 // baseline, gated and ungated), the bare cost of the learner's update, serial mode (the same
-// lockstep run as one loop on one thread, deploy/serial_host.h) and lockstep over DDS, all
-// measured in the same process, so that lockstep minus serial is the cost of the distributed
-// pipeline per step; then free-running with 1 and 2 actors (baseline arm).
+// lockstep run as one loop on one thread, deploy/serial_host.h) and lockstep in embedded mode
+// (its pipeline on the transport --transport names, dds.embedded_transport), all measured in
+// the same process, so that lockstep minus serial is the cost of the distributed pipeline per
+// step; then free-running with 1 and 2 actors (baseline arm).
 
 #include <sys/resource.h>
 #include <unistd.h>
@@ -79,7 +80,8 @@ struct Measured {
   std::map<std::string, wire::HopTimes> hops;  // per topic, over the run (not serial mode)
 };
 
-Measured RunScenario(const Scenario& scenario, const config::SacConfig& sac, int64_t steps) {
+Measured RunScenario(const Scenario& scenario, const config::SacConfig& sac, int64_t steps,
+                     const std::string& transport) {
   config::RunConfig config;
   config.set_run_id("bench-e2e-" + scenario.name + "-" + std::to_string(getpid()));
   config.set_seed(1);
@@ -94,6 +96,7 @@ Measured RunScenario(const Scenario& scenario, const config::SacConfig& sac, int
   config.mutable_actor()->set_flush_transitions(scenario.lead > 1 ? 16 : 1);
   config.mutable_eval()->set_eval_every(steps);
   config.set_mode(scenario.mode);
+  config.mutable_dds()->set_embedded_transport(transport);
   *config.mutable_sac() = sac;
 
   // Watch the run's stats from a participant of its own (same run id: same tag and partition).
@@ -144,17 +147,18 @@ Measured RunScenario(const Scenario& scenario, const config::SacConfig& sac, int
 // Per topic on a lockstep step's path, what each message costs (microseconds): serialising,
 // the write call, from the write to the reader's take (wake-up and waiting included), parsing;
 // and per step, how many there were and their total.
-void PrintHops(const std::map<std::string, wire::HopTimes>& hops, int64_t steps) {
-  std::cout << "\nlockstep per hop (baseline arm; us per message, from wire/hop_times.h)\n"
-            << std::left << std::setw(17) << "topic" << std::right << std::setw(11)
-            << "msgs/step" << std::setw(9) << "encode" << std::setw(8) << "write"
-            << std::setw(14) << "write->take" << std::setw(9) << "decode" << std::setw(16)
-            << "us/step (all)"
+void PrintHops(const std::map<std::string, wire::HopTimes>& hops, int64_t steps,
+               const std::string& transport) {
+  std::cout << "\nlockstep per hop (baseline arm, " << transport
+            << " transport; us per message, from wire/hop_times.h)\n"
+            << std::left << std::setw(17) << "topic" << std::right << std::setw(11) << "msgs/step"
+            << std::setw(9) << "encode" << std::setw(8) << "write" << std::setw(14) << "write->take"
+            << std::setw(9) << "decode" << std::setw(16) << "us/step (all)"
             << "\n";
   double total_us = 0;
-  for (const wire::TopicSpec& topic : {wire::kTransitionsTopic, wire::kCreditTopic,
-                                       wire::kSampleRequestsTopic, wire::kSampleBatchesTopic,
-                                       wire::kWeightsTopic}) {
+  for (const wire::TopicSpec& topic :
+       {wire::kTransitionsTopic, wire::kCreditTopic, wire::kSampleRequestsTopic,
+        wire::kSampleBatchesTopic, wire::kWeightsTopic}) {
     const auto found = hops.find(topic.name);
     if (found == hops.end() || found->second.written == 0) continue;
     const wire::HopTimes& hop = found->second;
@@ -165,9 +169,8 @@ void PrintHops(const std::map<std::string, wire::HopTimes>& hops, int64_t steps)
     std::cout << std::left << std::setw(17) << topic.name << std::right << std::setprecision(2)
               << std::setw(11) << static_cast<double>(hop.written) / steps << std::setprecision(1)
               << std::setw(9) << per(hop.encode_ns, hop.written) << std::setw(8)
-              << per(hop.write_ns, hop.written) << std::setw(14)
-              << per(hop.transit_ns, hop.taken) << std::setw(9) << per(hop.decode_ns, hop.taken)
-              << std::setw(16) << step_us << "\n";
+              << per(hop.write_ns, hop.written) << std::setw(14) << per(hop.transit_ns, hop.taken)
+              << std::setw(9) << per(hop.decode_ns, hop.taken) << std::setw(16) << step_us << "\n";
   }
   std::cout << "(write->take starts inside the write call; a lockstep step waits on these in "
                "turn, so their sum, "
@@ -181,20 +184,25 @@ int main(int argc, char** argv) {
   CLI::App app{"end-to-end environment steps per second of a toy run"};
   int64_t steps = 6000;
   std::string backend = "torch";
+  std::string transport = config::DdsConfig().embedded_transport();
   app.add_option("--steps", steps, "environment steps per scenario")->capture_default_str();
   app.add_option("--backend", backend, "learner backend: torch | eigen")->capture_default_str();
+  app.add_option("--transport", transport, "embedded mode's pipeline: in_process | dds")
+      ->check(CLI::IsMember({"in_process", "dds"}))
+      ->capture_default_str();
   CLI11_PARSE(app, argc, argv);
 
   std::cout << learner::FormatBlasInfo(learner::DescribeBlas()) << "\n\n";
   std::cout << std::fixed;
 
-  // Per arm: the bare update, the same lockstep run serial and over DDS.
-  std::cout << "lockstep per arm (toy size: [64, 64], batch 256, " << backend << " backend)\n"
+  // Per arm: the bare update, the same lockstep run serial and embedded.
+  std::cout << "lockstep per arm (toy size: [64, 64], batch 256, " << backend << " backend, "
+            << transport << " transport)\n"
             << std::left << std::setw(10) << "arm" << std::right << std::setw(16)
             << "bare updates/s" << std::setw(16) << "serial steps/s" << std::setw(18)
             << "lockstep steps/s" << std::setw(16) << "serial vs bare" << std::setw(18)
-            << "DDS wall us/step" << std::setw(20) << "serial cpu us/step" << std::setw(17)
-            << "DDS cpu us/step"
+            << "pipe wall us/step" << std::setw(20) << "serial cpu us/step" << std::setw(17)
+            << "pipe cpu us/step"
             << "\n";
   const Scenario serial{"serial", 1, 1, 0, "serial"};
   const Scenario lockstep{"lockstep", 1, 1, 0};
@@ -204,21 +212,21 @@ int main(int argc, char** argv) {
     sac.set_backend(backend);
     study::ApplyArm(arm, sac);
     const double bare = BareUpdatesPerSecond(sac, 2000);
-    const Measured one_loop = RunScenario(serial, sac, steps);
-    const Measured dds = RunScenario(lockstep, sac, steps);
-    if (arm == "baseline") baseline_hops = dds.hops;
+    const Measured one_loop = RunScenario(serial, sac, steps, transport);
+    const Measured embedded = RunScenario(lockstep, sac, steps, transport);
+    if (arm == "baseline") baseline_hops = embedded.hops;
     // What the distributed run costs per step beyond the serial one: the pipeline, in wall
     // time and in CPU time (which a busy machine disturbs less).
-    const double pipeline_us = 1e6 / dds.steps_per_s - 1e6 / one_loop.steps_per_s;
+    const double pipeline_us = 1e6 / embedded.steps_per_s - 1e6 / one_loop.steps_per_s;
     std::cout << std::left << std::setw(10) << arm << std::right << std::setw(16)
               << std::setprecision(0) << bare << std::setw(16) << one_loop.steps_per_s
-              << std::setw(18) << dds.steps_per_s << std::setw(15) << std::setprecision(2)
+              << std::setw(18) << embedded.steps_per_s << std::setw(15) << std::setprecision(2)
               << one_loop.steps_per_s / bare << "x" << std::setw(18) << std::setprecision(0)
               << pipeline_us << std::setw(20) << one_loop.cpu_us_per_step << std::setw(17)
-              << dds.cpu_us_per_step - one_loop.cpu_us_per_step << "\n";
+              << embedded.cpu_us_per_step - one_loop.cpu_us_per_step << "\n";
   }
 
-  PrintHops(baseline_hops, steps);
+  PrintHops(baseline_hops, steps, transport);
 
   config::SacConfig sac;
   sac.set_backend(backend);
@@ -232,7 +240,7 @@ int main(int argc, char** argv) {
             << "ratio"
             << "\n";
   for (const auto& scenario : scenarios) {
-    const Measured m = RunScenario(scenario, sac, steps);
+    const Measured m = RunScenario(scenario, sac, steps, transport);
     // Before learning starts there is no update; the share is over the whole run.
     std::cout << std::left << std::setw(16) << scenario.name << std::right << std::setw(12)
               << std::setprecision(0) << m.steps_per_s << std::setw(15) << std::setprecision(2)
@@ -241,8 +249,8 @@ int main(int argc, char** argv) {
               << "\n";
   }
   std::cout << "\n(" << steps << " steps per run, learning_starts 1000, one update per step in "
-            << "lockstep; 'serial vs bare' = serial steps/s over the bare updates/s; 'DDS wall' "
-            << "= 1/lockstep - 1/serial per step and 'DDS cpu' the same in CPU time of all "
+            << "lockstep; 'serial vs bare' = serial steps/s over the bare updates/s; 'pipe wall' "
+            << "= 1/lockstep - 1/serial per step and 'pipe cpu' the same in CPU time of all "
             << "threads: what the distributed pipeline adds)\n";
   return 0;
 }

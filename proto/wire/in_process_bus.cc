@@ -1,0 +1,159 @@
+#include "proto/wire/in_process_bus.h"
+
+#include <atomic>
+#include <utility>
+
+namespace unthrottle::wire {
+namespace {
+
+// Lets std::condition_variable_any release and retake a Mutex the caller holds (through a
+// MutexLock): the analysis sees the lock held across the wait, which is what the caller relies on.
+class WaitableMutex {
+ public:
+  explicit WaitableMutex(Mutex& mutex) : mutex_(mutex) {}
+  void lock() UNTHROTTLE_THREAD_ATTRIBUTE(no_thread_safety_analysis) { mutex_.Lock(); }
+  void unlock() UNTHROTTLE_THREAD_ATTRIBUTE(no_thread_safety_analysis) { mutex_.Unlock(); }
+
+ private:
+  Mutex& mutex_;
+};
+
+size_t Capacity(const TopicSpec& topic, ReaderKind kind) {
+  if (kind == ReaderKind::kObserver) return kObserverDepth;
+  if (topic.kind == TopicKind::kLatestState) return 1;
+  return topic.max_samples > 0 ? static_cast<size_t>(topic.max_samples) : 1;
+}
+
+}  // namespace
+
+InProcessHistory::InProcessHistory(const TopicSpec& topic, ReaderKind kind, dds_entity_t guard)
+    : capacity_(Capacity(topic, kind)),
+      blocks_(kind == ReaderKind::kMember && topic.kind == TopicKind::kData),
+      guard_(guard) {}
+
+// Cyclone's guard condition takes its own lock only, and never calls back: safe under ours.
+void InProcessHistory::SetTriggered(bool triggered) { dds_set_guardcondition(guard_, triggered); }
+
+InProcessHistory::Push InProcessHistory::Add(InProcessSample sample, bool may_block,
+                                             std::chrono::steady_clock::time_point deadline,
+                                             bool& blocked) {
+  MutexLock lock(mutex_);
+  blocked = false;
+  if (samples_.size() >= capacity_ && blocks_ && may_block) {
+    blocked = true;
+    WaitableMutex waitable(mutex_);
+    while (samples_.size() >= capacity_ && !closed_) {
+      if (has_room_.wait_until(waitable, deadline) == std::cv_status::timeout &&
+          samples_.size() >= capacity_ && !closed_)
+        return Push::kTimedOut;
+    }
+  }
+  if (closed_) return Push::kClosed;
+  while (samples_.size() >= capacity_) samples_.pop_front();
+  samples_.push_back(std::move(sample));
+  if (samples_.size() == 1) {
+    SetTriggered(true);
+    has_sample_.notify_one();
+  }
+  return Push::kDelivered;
+}
+
+InProcessSample InProcessHistory::Take(std::chrono::steady_clock::time_point deadline) {
+  MutexLock lock(mutex_);
+  WaitableMutex waitable(mutex_);
+  while (samples_.empty()) {
+    // A poll (the roles' loops poll every reader in turn) returns without a system call.
+    if (std::chrono::steady_clock::now() >= deadline) return nullptr;
+    has_sample_.wait_until(waitable, deadline);
+  }
+  InProcessSample sample = std::move(samples_.front());
+  samples_.pop_front();
+  if (samples_.empty()) SetTriggered(false);
+  if (blocks_) has_room_.notify_all();
+  return sample;
+}
+
+void InProcessHistory::Close() {
+  MutexLock lock(mutex_);
+  closed_ = true;
+  samples_.clear();
+  has_room_.notify_all();
+}
+
+uint64_t InProcessTopic::AddWriter() {
+  // Unique in the process, so that a reader's per-writer records never confuse two writers.
+  static std::atomic<uint64_t> next_writer{1};
+  const uint64_t writer = next_writer.fetch_add(1, std::memory_order_relaxed);
+  MutexLock lock(mutex_);
+  ++writers_;
+  return writer;
+}
+
+void InProcessTopic::RemoveWriter(uint64_t writer) {
+  MutexLock lock(mutex_);
+  --writers_;
+  kept_.erase(writer);
+}
+
+void InProcessTopic::AddReader(std::shared_ptr<InProcessHistory> history, bool late_joiner) {
+  MutexLock lock(mutex_);
+  if (late_joiner) {
+    bool blocked = false;
+    for (const auto& [writer, sample] : kept_)
+      history->Add(sample, /*may_block=*/false, std::chrono::steady_clock::now(), blocked);
+  }
+  auto readers = std::make_shared<Readers>(*readers_);
+  readers->push_back(std::move(history));
+  readers_ = std::move(readers);
+}
+
+void InProcessTopic::RemoveReader(const InProcessHistory* history) {
+  MutexLock lock(mutex_);
+  auto readers = std::make_shared<Readers>();
+  for (const auto& reader : *readers_)
+    if (reader.get() != history) readers->push_back(reader);
+  readers_ = std::move(readers);
+}
+
+std::shared_ptr<const InProcessTopic::Readers> InProcessTopic::Route(const InProcessSample& sample,
+                                                                     bool keep) {
+  MutexLock lock(mutex_);
+  if (keep) kept_[sample->writer] = sample;
+  return readers_;
+}
+
+int InProcessTopic::readers() const {
+  MutexLock lock(mutex_);
+  return static_cast<int>(readers_->size());
+}
+
+int InProcessTopic::writers() const {
+  MutexLock lock(mutex_);
+  return writers_;
+}
+
+std::shared_ptr<InProcessBus> InProcessBus::Of(const std::string& run_id) {
+  struct Registry {
+    Mutex mutex;
+    std::map<std::string, std::weak_ptr<InProcessBus>> buses UNTHROTTLE_GUARDED_BY(mutex);
+  };
+  static Registry* registry = new Registry;  // outlives static destructors
+  MutexLock lock(registry->mutex);
+  std::weak_ptr<InProcessBus>& entry = registry->buses[run_id];
+  std::shared_ptr<InProcessBus> bus = entry.lock();
+  if (bus) return bus;
+  for (auto it = registry->buses.begin(); it != registry->buses.end();)
+    it = it->second.expired() && it->first != run_id ? registry->buses.erase(it) : std::next(it);
+  bus = std::make_shared<InProcessBus>();
+  entry = bus;
+  return bus;
+}
+
+InProcessTopic& InProcessBus::Topic(const std::string& name) {
+  MutexLock lock(mutex_);
+  std::unique_ptr<InProcessTopic>& topic = topics_[name];
+  if (!topic) topic = std::make_unique<InProcessTopic>();
+  return *topic;
+}
+
+}  // namespace unthrottle::wire
