@@ -26,6 +26,14 @@
     <Internal>
       <SocketReceiveBufferSize min="default" max="4MiB"/>
       <SocketSendBufferSize min="default" max="4MiB"/>
+      <!-- Fixed, not adaptive: a killed reader stays matched until its lease ends, and a
+           kept-all writer blocks once that much is unacknowledged; 2 MB holds what a writer
+           sends in the meantime. See README.md "Leases and dead readers". -->
+      <Watermarks>
+        <WhcHigh>2MB</WhcHigh>
+        <WhcHighInit>2MB</WhcHighInit>
+        <WhcAdaptive>false</WhcAdaptive>
+      </Watermarks>
     </Internal>
     <SharedMemory>
       <Enable>true</Enable>

@@ -47,6 +47,12 @@ constexpr int64_t kLearningStarts = 300;
 // goal, 3 s leaves room for a loaded 2-core machine.
 constexpr double kStallBoundS = 3.0;
 
+// How long the updates may stand still after the replay was killed: the launcher's restart
+// (about 1 s) and the stats period, with room for a loaded machine. A writer held back by the
+// dead replay's reader until its 5-s lease ends (deploy/dds/README.md "Leases and dead
+// readers") shows 4-5 s.
+constexpr double kReplayRestartStallBoundS = 3.5;
+
 // Every role's stats during a run, with the time each arrived, read as a monitor reads them
 // (an observer: it never slows the run).
 class StatsWatch {
@@ -325,7 +331,7 @@ TEST(Faults, KilledReplayIsRestartedFromItsSnapshotAndNoAcknowledgedTransitionIs
   ASSERT_TRUE(outcome.completed);
   // The recovery: a new replay from its snapshot, the actors' resends, the learner's requests
   // asked again (LearnerCore::kRequestResend).
-  ReportStallAfterKill(watch, "learner", "updates", killed);
+  EXPECT_LT(ReportStallAfterKill(watch, "learner", "updates", killed), kReplayRestartStallBoundS);
   ExpectOneFault(outcome, "replay", "restarted from snapshot-");
   ExpectFullCurve(outcome.run_dir);
   ExpectCompleteCounts(outcome);
