@@ -27,6 +27,7 @@ target_link_libraries(unthrottle_torch_backend PRIVATE unthrottle_torch_backend_
 
 add_library(unthrottle_learner STATIC
   backend_factory.cc
+  eval_channel.cc
   learner_core.cc
   learner_service.cc
   run_backend.cc

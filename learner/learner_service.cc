@@ -35,12 +35,11 @@ LearnerService::LearnerService(const RoleContext& context, LearnerServiceOptions
       core_(context.config, /*repeat_requests=*/options.restore),
       weights_(context.participant, wire::kWeightsTopic),
       requests_(context.participant, wire::kSampleRequestsTopic),
-      snapshots_(context.participant, wire::kEvalSnapshotsTopic),
       stats_(context.participant, wire::kStatsTopic),
       control_out_(context.participant, wire::kControlTopic),
       batches_(context.participant, wire::kSampleBatchesTopic),
       control_(context.participant, wire::kControlTopic),
-      results_(context.participant, wire::kEvalResultsTopic),
+      eval_(context.participant),
       stats_in_(context.participant, wire::kStatsTopic, wire::ReaderKind::kObserver),
       checkpoints_(context.run_dir,
                    restored_ ? std::optional<uint64_t>(restored_->request_index()) : std::nullopt) {
@@ -82,8 +81,8 @@ void LearnerService::Run() {
     if (core_.IdleLongEnoughToCut(Clock::now(), /*replay_reader_gone=*/replay_readers == 0))
       return Cut();
     MaybePublishStats(/*force=*/false);
-    TakeResults(std::chrono::milliseconds(0));
-    RepublishUnacknowledged();
+    eval_.TakeResults(core_, std::chrono::milliseconds(0));
+    eval_.Republish(core_);
     ResendOutstandingRequests(replay_readers);
     const auto waiting_since = Clock::now();
     std::optional<wire::Received<msg::SampleBatch>> received = batches_.Take(kPollInterval);
@@ -102,12 +101,10 @@ void LearnerService::Run() {
   if (!SendSnapshots()) return Halt();
   // The launcher waits for the final result: an evaluator that missed a snapshot gets it again.
   TakeControl();
-  while (core_.AwaitsFinalAcknowledgments(evaluator_seen_)) {
+  eval_.AwaitFinal(core_, kPollInterval, [this] {
     MaybePublishStats(/*force=*/false);
-    TakeResults(kPollInterval);
-    RepublishUnacknowledged();
     TakeControl();
-  }
+  });
   WriteCheckpoint();
   MaybePublishStats(/*force=*/true);
   spdlog::info("learner: done, {} updates ({} batches rejected)", core_.done(), core_.rejected());
@@ -218,42 +215,13 @@ void LearnerService::QueueSnapshot(uint64_t env_step, bool final) {
 }
 
 bool LearnerService::SendSnapshots() {
-  if (!core_.HasQueuedSnapshots()) return true;
-  if (!snapshots_matched_) {
-    if (!WaitForReader("eval_snapshots", [this] { return snapshots_.MatchedReaders(); }))
-      return false;
-    snapshots_matched_ = true;
-  }
-  for (const msg::EvalSnapshot* snapshot : core_.TakeQueuedSnapshots(Clock::now())) {
-    snapshots_.Publish(*snapshot);
-    spdlog::info("learner: {}snapshot at env step {} (update {})",
-                 snapshot->final() ? "final " : "", snapshot->env_step(), snapshot->update());
-  }
-  return true;
-}
-
-void LearnerService::TakeResults(std::chrono::milliseconds timeout) {
-  if (!evaluator_seen_ && results_.MatchedWriters() > 0) evaluator_seen_ = true;
-  for (auto result = results_.Take(timeout); result; result = results_.Poll())
-    core_.Acknowledge(result->message);
-}
-
-void LearnerService::RepublishUnacknowledged() {
-  if (core_.unacknowledged_snapshots() == 0 || snapshots_.MatchedReaders() < 1) return;
-  for (const msg::EvalSnapshot* snapshot : core_.TakeSnapshotsToResend(Clock::now())) {
-    snapshots_.Publish(*snapshot);
-    spdlog::info("learner: snapshot at env step {} (update {}) published again: not evaluated yet",
-                 snapshot->env_step(), snapshot->update());
-  }
+  return eval_.Send(core_, [this] {
+    return WaitForReader("eval_snapshots", [this] { return eval_.MatchedReaders(); });
+  });
 }
 
 void LearnerService::Cut() {
-  core_.BeginCut(Clock::now());
-  while (core_.AwaitsCutAcknowledgments(Clock::now(), results_.MatchedWriters() > 0)) {
-    MaybePublishStats(/*force=*/false);
-    TakeResults(kPollInterval);
-    RepublishUnacknowledged();
-  }
+  eval_.AwaitCut(core_, kPollInterval, [this] { MaybePublishStats(/*force=*/false); });
   WriteCheckpoint(/*force=*/true);
   msg::Control cut;
   cut.set_command(msg::Control::COMMAND_CUT);

@@ -68,7 +68,8 @@
 //
 // What the learner decides (the request window, the order of batches, what follows index k,
 // the snapshots awaiting acknowledgment, when to cut) is LearnerCore (learner_core.h), tested
-// without DDS; this service is the loop around it, the backend and the wire.
+// without DDS; the evaluator's topics and the waits for its acknowledgments are EvalChannel
+// (eval_channel.h); this service is the loop around them, the backend and the wire.
 
 #include <chrono>
 #include <cstdint>
@@ -82,6 +83,7 @@
 #include "common/run_config.h"
 #include "learner/backend.h"
 #include "learner/checkpoint_file.h"
+#include "learner/eval_channel.h"
 #include "learner/learner_core.h"
 #include "learner/train_step.h"
 #include "proto/wire/pubsub.h"
@@ -135,12 +137,9 @@ class LearnerService {
   void PublishWeights();
   // Adds a snapshot of the current weights to those awaiting evaluation.
   void QueueSnapshot(uint64_t env_step, bool final);
-  // Publishes the queued ones (the first time waiting for the evaluator's reader); false
-  // when stopped or suspended while waiting (they stay queued, and go into the checkpoint).
+  // Publishes the queued ones (EvalChannel::Send, waiting for the evaluator's reader as
+  // WaitForReader does); false when stopped or suspended while waiting.
   bool SendSnapshots();
-  // Takes evaluation results (acknowledgments), waiting at most `timeout`.
-  void TakeResults(std::chrono::milliseconds timeout);
-  void RepublishUnacknowledged();
   // `replay_readers`: the readers matched on sample_requests now.
   void ResendOutstandingRequests(int replay_readers);
   // The cut: acknowledgments, checkpoint, Control CUT.
@@ -157,19 +156,17 @@ class LearnerService {
 
   wire::Publisher<msg::PolicyWeights> weights_;
   wire::Publisher<msg::SampleRequest> requests_;
-  wire::Publisher<msg::EvalSnapshot> snapshots_;
   wire::Publisher<msg::Stats> stats_;
   wire::Publisher<msg::Control> control_out_;
   wire::Subscriber<msg::SampleBatch> batches_;
   wire::Subscriber<msg::Control> control_;
-  wire::Subscriber<msg::EvalResult> results_;
+  // eval_snapshots and eval_results.
+  EvalChannel eval_;
   // Every role's stats, as an observer: whether the replay is alive.
   wire::Subscriber<msg::Stats> stats_in_;
   CheckpointWriter checkpoints_;
 
-  bool evaluator_seen_ = false;
   bool requests_matched_ = false;
-  bool snapshots_matched_ = false;
 
   // Stats.
   Clock::time_point started_;

@@ -30,6 +30,12 @@ target_link_libraries(unthrottle_learner_train_step_tests PRIVATE unthrottle_lea
   GTest::gtest_main)
 gtest_discover_tests(unthrottle_learner_train_step_tests)
 
+# The learner's side of the evaluator over DDS against the test playing the evaluator.
+add_executable(unthrottle_learner_eval_channel_tests eval_channel_test.cc)
+target_link_libraries(unthrottle_learner_eval_channel_tests PRIVATE unthrottle_learner
+  GTest::gtest_main)
+gtest_discover_tests(unthrottle_learner_eval_channel_tests DISCOVERY_TIMEOUT 60)
+
 # The learner role over DDS against the test playing its counterparts.
 add_executable(unthrottle_learner_service_tests learner_service_test.cc)
 target_link_libraries(unthrottle_learner_service_tests PRIVATE unthrottle_learner GTest::gtest_main)
