@@ -47,9 +47,10 @@
 // Lost peers: a credit of the same replay below both the previous one and the steps taken
 // means the replay declared this actor lost and gave its credit away (it was silent for too
 // long, a network cut): the steps beyond are refused there, and the actor continues from what
-// the replay holds with fresh episodes. No credit at all for replay_lost_after (60 s; the
-// replay republishes it every 200 ms) means the replay or the network to it is gone: Run
-// throws std::runtime_error saying so (the run cannot go on without the replay).
+// the replay holds with fresh episodes. No credit at all for replay_lost_after
+// (dds.replay_learner_lost_after_s, 60 s; the replay republishes it every 200 ms) means the replay
+// or the network to it is gone: Run throws std::runtime_error saying so (the run cannot go on
+// without the replay).
 //
 // Resume and faults (the run's state, deploy/run_folder.h):
 // - Control CUT (the learner cut the run), and ctx.stop when save_on_stop is set: the blame
@@ -89,6 +90,7 @@
 #include "actors/actor.h"
 #include "actors/wait_tally.h"
 #include "common/role_context.h"
+#include "common/run_config.h"
 #include "proto/wire/pubsub.h"
 #include "unthrottle/messages.pb.h"
 
@@ -100,9 +102,11 @@ struct ActorServiceOptions {
   // Save the state when ctx.stop ends the run. The process main sets it: there only
   // SIGINT/SIGTERM set ctx.stop.
   bool save_on_stop = false;
-  // No credit for this long: the replay is taken for lost (above). deploy/dds/README.md says
-  // why 60 s.
-  std::chrono::steady_clock::duration replay_lost_after = std::chrono::seconds(60);
+  // No credit for this long: the replay is taken for lost (above).
+  // dds.replay_learner_lost_after_s where the options are built from the config
+  // (actors/main.cc, deploy/embedded_host.cc); deploy/dds/README.md says why 60 s.
+  std::chrono::steady_clock::duration replay_lost_after =
+      ReplayLearnerLostAfter(config::RunConfig::default_instance());
 };
 
 class ActorService {
