@@ -380,7 +380,7 @@ RunOutcome LaunchRun(const LaunchOptions& options) {
   config::RunConfig config;
   if (options.resume) {
     if (options.run_dir.empty()) throw ConfigError("resume: the run folder is required");
-    config = LoadRunForResume(options.run_dir);
+    config = options.resume_config ? *options.resume_config : LoadRunForResume(options.run_dir);
     if (config.mode() == "serial")
       throw ConfigError("mode: a serial run is not resumable (" + options.run_dir.string() +
                         "); start it again");

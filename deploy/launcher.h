@@ -60,6 +60,10 @@ struct LaunchOptions {
   // Continue the suspended (or killed) run in run_dir from its resume state; `config` is
   // ignored (the run's own config.txtpb is used).
   bool resume = false;
+  // With `resume`: the run's configuration as LoadRunForResume(run_dir) returned it, from a
+  // caller that checked the folder already; used instead of reading it again. Unset: the
+  // launcher calls LoadRunForResume.
+  std::optional<config::RunConfig> resume_config;
   // Called about once a second and after every evaluation, from the launcher's thread.
   std::function<void(const RunProgress&)> on_progress;
   // Set by a signal handler (Ctrl-C) or a caller: the run is suspended for --resume.

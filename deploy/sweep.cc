@@ -56,7 +56,16 @@ struct EarlierRun {
 EarlierRun FindEarlierRun(const SweepRun& run, int jobs) {
   const std::filesystem::path stored_path = run.run_dir / "config.txtpb";
   if (!std::filesystem::exists(stored_path)) return {};
-  EarlierRun earlier{SweepStart::kFresh, LoadRunConfig(stored_path.string())};
+  const bool completed = FinalEvaluation(run.run_dir).has_value();
+  // Saved state that cannot be resumed is an error (LoadRunForResume says why), not a reason
+  // to remove it. Started but nothing saved: PrepareRunFolder clears it. A run to continue is
+  // read as LaunchRun needs it, and handed to it (LaunchOptions::resume_config).
+  const bool resumable = !completed && HoldsSavedState(run.run_dir);
+  EarlierRun earlier{
+      resumable   ? SweepStart::kResumed
+      : completed ? SweepStart::kCompleted
+                  : SweepStart::kFresh,
+      resumable ? LoadRunForResume(run.run_dir) : LoadRunConfig(stored_path.string())};
   config::RunConfig stored = *earlier.stored;
   config::RunConfig wanted = ResolveRunConfig(run.config);
   ResolveLearnerThreads(wanted, jobs);
@@ -76,13 +85,6 @@ EarlierRun FindEarlierRun(const SweepRun& run, int jobs) {
     throw ConfigError(run.run_dir.string() + " holds a run of another configuration than \"" +
                       run.label + "\" (its config.txtpb differs: " + difference +
                       "); remove the folder or choose another study folder");
-  }
-  if (FinalEvaluation(run.run_dir)) {
-    earlier.start = SweepStart::kCompleted;
-  } else if (HoldsSavedState(run.run_dir)) {
-    // Saved state that cannot be resumed is an error (LaunchRun's LoadRunForResume says
-    // why), not a reason to remove it. Started but nothing saved: PrepareRunFolder clears it.
-    earlier.start = SweepStart::kResumed;
   }
   return earlier;
 }
@@ -134,6 +136,7 @@ std::vector<SweepResult> RunSweep(const std::vector<SweepRun>& runs, const Sweep
         const EarlierRun earlier = FindEarlierRun(runs[index], jobs);
         const SweepStart start = earlier.start;
         launch.resume = start == SweepStart::kResumed;
+        if (launch.resume) launch.resume_config = earlier.stored;
         {
           MutexLock lock(shared.mutex);
           if (start == SweepStart::kFresh) shared.earlier_steps[index] = 0;

@@ -9,7 +9,9 @@
 #include <iomanip>
 #include <iostream>
 #include <memory>
+#include <optional>
 #include <sstream>
+#include <utility>
 
 #include "common/run_config.h"
 #include "deploy/curve_file.h"
@@ -32,12 +34,12 @@ namespace {
 
 constexpr double kProgressEvery_s = 30;
 
-// Whether `run_dir` holds a run to continue. Saved state that cannot be resumed throws
-// (LoadRunForResume names the problem) rather than being started afresh, which would remove it.
-bool Resumable(const std::filesystem::path& run_dir) {
-  if (!deploy::HoldsSavedState(run_dir)) return false;
-  deploy::LoadRunForResume(run_dir);
-  return true;
+// The configuration of the run to continue in `run_dir` (LoadRunForResume's), nullopt when
+// there is none. Saved state that cannot be resumed throws (LoadRunForResume names the
+// problem) rather than being started afresh, which would remove it.
+std::optional<config::RunConfig> Resumable(const std::filesystem::path& run_dir) {
+  if (!deploy::HoldsSavedState(run_dir)) return std::nullopt;
+  return deploy::LoadRunForResume(run_dir);
 }
 
 // One line about every kProgressEvery_s seconds: a warm run takes hours.
@@ -155,14 +157,14 @@ int RunDriveWarmCommand(const DriveWarmOptions& options, const std::atomic<bool>
     launch.run_dir = run_dir;
     launch.interrupt = &interrupt;
     launch.on_progress = ProgressPrinter();
-    if (Resumable(run_dir)) {
+    if (std::optional<config::RunConfig> resumable = Resumable(run_dir)) {
       if (!options.config.empty() || options.steps || options.actors || !options.overrides.empty())
         std::cout << "drive-warm: the run continues with its own config.txtpb; --config, --steps, "
                      "--actors and --set are not applied (remove the folder to start over)\n";
       launch.resume = true;
       std::cout << "drive-warm: continuing the run in " << run_dir.string() << " ("
-                << deploy::DescribeResumeState(deploy::LoadRunForResume(run_dir), run_dir) << ")"
-                << std::endl;
+                << deploy::DescribeResumeState(*resumable, run_dir) << ")" << std::endl;
+      launch.resume_config = std::move(*resumable);
     } else {
       config::RunConfig config =
           LoadRunConfig(options.config.empty() ? DefaultWarmConfig().string() : options.config);
