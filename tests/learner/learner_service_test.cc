@@ -130,24 +130,30 @@ class Counterparts {
         const uint64_t k = request->message.request_index();
         requested_.push_back(k);
         ASSERT_TRUE(wire::WaitForMatched(batches_, 1, seconds(10)));
+        // The weights topic keeps only the newest version for a reader: take what is there
+        // (version 0 went out before request 1) before the batch lets the learner replace it.
+        TakeWeights();
         batches_.Publish(Batch(rng, k, corrupt.count(k) > 0));
       }
       while (auto snapshot = snapshots_.Poll()) {
         snapshots_seen_.push_back(snapshot->message);
         final_ = final_ || snapshot->message.final();
       }
-      while (auto weights = weights_.Poll()) weight_versions_.push_back(weights->message.version());
+      TakeWeights();
       while (auto stats = stats_.Poll())
         if (stats->message.role() == "learner") last_stats_ = stats->message;
       std::this_thread::sleep_for(milliseconds(1));
     }
   }
-  // Drains stats for a while (the learner's last one comes as it returns).
+  // Drains stats and weights for a while (the learner's last ones come as it returns: the
+  // final weights after the final snapshot).
   void CollectStats(std::chrono::nanoseconds duration) {
     const auto deadline = Clock::now() + duration;
-    while (Clock::now() < deadline)
+    while (Clock::now() < deadline) {
+      TakeWeights();
       if (auto stats = stats_.Take(milliseconds(10)))
         if (stats->message.role() == "learner") last_stats_ = stats->message;
+    }
   }
   void Stop() {
     ASSERT_TRUE(wire::WaitForMatched(control_, 1, seconds(10)));
@@ -182,6 +188,9 @@ class Counterparts {
   const std::vector<uint64_t>& weight_versions() const { return weight_versions_; }
 
  private:
+  void TakeWeights() {
+    while (auto weights = weights_.Poll()) weight_versions_.push_back(weights->message.version());
+  }
   msg::SampleBatch Batch(Rng& rng, uint64_t k, bool corrupt) {
     msg::SampleBatch batch =
         testing::ToSampleBatch(testing::RandomBatch(rng, kBatch, kObs, kAct), kObs, kAct, k,
