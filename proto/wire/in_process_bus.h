@@ -11,9 +11,10 @@
 // - Reliable, in order per writer; a write reaches every reader matched when it starts.
 // - Matching is immediate: a reader counts among a writer's matched readers from its
 //   construction to its destruction, and the other way round (no discovery delay).
-// - kData member readers hold at most `max_samples`; a keep-all writer (writer_depth 0)
-//   blocks while one is full, at most `max_blocking`, then fails; a keep-last writer
-//   (writer_depth > 0) never blocks: the full reader loses its oldest sample (a gap).
+// - kData member readers hold at most `max_samples`; a writer blocks while one is full, at
+//   most `max_blocking`, then fails. As with Cyclone's local delivery this holds for a
+//   keep-last writer (writer_depth > 0) too: only a remote reader cannot hold one back, and
+//   the bus has none.
 // - kLatestState member readers hold the newest sample only (older ones are superseded);
 //   the topic keeps each live writer's newest sample for readers that join later
 //   (transient-local: it goes with its writer).

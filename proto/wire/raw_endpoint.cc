@@ -153,8 +153,9 @@ void RawWriter::WriteInProcess(uint32_t type, std::string_view payload) {
   const InProcessSample sample = std::move(message);
   const auto readers =
       in_process_->Route(sample, /*keep=*/topic_spec_.kind == TopicKind::kLatestState);
-  // A keep-last writer never waits for its readers (topics.h, writer_depth).
-  const bool may_block = topic_spec_.kind == TopicKind::kData && topic_spec_.writer_depth == 0;
+  // As Cyclone's local delivery: a full reader holds back a keep-last writer too (on DDS only
+  // remote readers cannot, topics.h writer_depth); in-process readers never die silently.
+  const bool may_block = topic_spec_.kind == TopicKind::kData;
   const auto deadline = started + topic_spec_.max_blocking;
   bool throttled = false;
   bool timed_out = false;

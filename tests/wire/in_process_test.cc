@@ -158,22 +158,17 @@ TEST_F(InProcess, BlockedWriterGoesOnAsSoonAsItsReaderTakes) {
   EXPECT_EQ(subscriber.stats().gaps, 0u);
 }
 
-TEST_F(InProcess, KeepLastWriterNeverBlocksAndItsReaderCountsTheLostAsGaps) {
-  Subscriber<msg::Credit> subscriber(receiver_, kSmallKeepLast);
+TEST_F(InProcess, FullReaderHoldsBackAKeepLastWriterTooAsLocalDeliveryDoes) {
+  Subscriber<msg::Credit> silent(receiver_, kSmallKeepLast);
   Publisher<msg::Credit> publisher(sender_, kSmallKeepLast);
-  // Losses count from the first message a reader has seen of its writer.
-  publisher.Publish(CreditFor(1));
-  ASSERT_TRUE(subscriber.Take(seconds(1)));
-  const auto started = Clock::now();
-  for (uint64_t i = 2; i <= 11; ++i) publisher.Publish(CreditFor(i));
-  EXPECT_LT(Clock::now() - started, kSmallKeepLast.max_blocking);
-  for (uint64_t i = 8; i <= 11; ++i) {
-    auto received = subscriber.Take(seconds(1));
+  for (uint64_t i = 1; i <= 4; ++i) publisher.Publish(CreditFor(i));
+  EXPECT_THROW(publisher.Publish(CreditFor(5)), WireError);
+  EXPECT_EQ(publisher.Statistics().throttle_count, 1u);
+  for (uint64_t i = 1; i <= 4; ++i) {
+    auto received = silent.Take(seconds(1));
     ASSERT_TRUE(received);
-    EXPECT_EQ(received->message.max_actor_steps(), i);
+    EXPECT_EQ(received->message.max_actor_steps(), i) << "nothing older was dropped";
   }
-  EXPECT_FALSE(subscriber.Poll());
-  EXPECT_EQ(subscriber.stats().gaps, 6u);
 }
 
 TEST_F(InProcess, ObserverNeverHoldsAWriterBackAndCountsWhatItMissed) {
