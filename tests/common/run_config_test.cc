@@ -139,6 +139,18 @@ TEST(RunConfig, UnknownDdsProfileIsRejected) {
   EXPECT_NE(message.find("dds.profile"), std::string::npos) << message;
 }
 
+TEST(RunConfig, EmbeddedTransportIsInProcessByDefaultAndOnlyInProcessOrDds) {
+  EXPECT_EQ(ParseRunConfig("", "run.cfg").dds().embedded_transport(), "in_process");
+  EXPECT_EQ(
+      ParseRunConfig("dds { embedded_transport: \"dds\" }\n", "run.cfg").dds().embedded_transport(),
+      "dds");
+  const std::string message = ErrorOf("seed: 1\ndds { embedded_transport: \"shm\" }\n");
+  EXPECT_EQ(message.rfind("run.cfg:2:", 0), 0u) << message;
+  EXPECT_NE(message.find("dds.embedded_transport: must be in_process or dds (got \"shm\")"),
+            std::string::npos)
+      << message;
+}
+
 TEST(RunConfig, ReplayLearnerLostAfterIsSixtySecondsByDefaultAndAtLeastTwo) {
   EXPECT_EQ(ReplayLearnerLostAfter(ParseRunConfig("", "run.cfg")), std::chrono::seconds(60));
   EXPECT_EQ(ReplayLearnerLostAfter(
