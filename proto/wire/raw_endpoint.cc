@@ -111,7 +111,7 @@ void RawWriter::WriteEnvelope(uint32_t type, std::string_view payload,
   if (in_process_ != nullptr) {
     const auto write_started = std::chrono::steady_clock::now();
     ++sequence_;
-    WriteInProcess(type, payload);
+    WriteInProcess(type, payload, write_started);
     hop_times_.AddWrite(encode, std::chrono::steady_clock::now() - write_started);
     return;
   }
@@ -141,8 +141,8 @@ void RawWriter::ThrowTimedOut() const {
                   std::to_string(MatchedReaders()) + ")");
 }
 
-void RawWriter::WriteInProcess(uint32_t type, std::string_view payload) {
-  const auto started = std::chrono::steady_clock::now();
+void RawWriter::WriteInProcess(uint32_t type, std::string_view payload,
+                               std::chrono::steady_clock::time_point started) {
   auto message = std::make_shared<InProcessMessage>();
   message->writer = in_process_id_;
   message->sender = participant_.sender();

@@ -72,7 +72,8 @@ class RawWriter {
 
  private:
   void WriteEnvelope(uint32_t type, std::string_view payload, std::chrono::nanoseconds encode);
-  void WriteInProcess(uint32_t type, std::string_view payload);
+  void WriteInProcess(uint32_t type, std::string_view payload,
+                      std::chrono::steady_clock::time_point started);
   [[noreturn]] void ThrowTimedOut() const;
   // Deletes what the constructor created (also after it failed half-way).
   void Release();
