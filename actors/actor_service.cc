@@ -10,6 +10,7 @@
 #include <utility>
 
 #include "actors/actor_state_file.h"
+#include "common/discovery_wait.h"
 #include "common/seconds.h"
 #include "proto/unthrottle/stats_keys.h"
 #include "proto/wire/topics.h"
@@ -22,7 +23,6 @@ using std::chrono::milliseconds;
 // How long one blocking take waits before the loop looks at the other inputs again.
 constexpr milliseconds kPollInterval{10};
 constexpr std::chrono::seconds kStatsInterval{1};
-constexpr std::chrono::seconds kLogInterval{5};
 // The discovery wait for the replay's reader; processes of one run start within seconds.
 constexpr std::chrono::seconds kReaderTimeout{60};
 // How long the last batch may take to be acknowledged before Run returns anyway.
@@ -92,49 +92,39 @@ void ActorService::Publish(const Actor::Out& out) {
   for (const msg::EpisodeSummary& summary : out.episodes) episodes_.Publish(summary);
 }
 
+bool ActorService::KeepWaiting() {
+  DrainInputs();
+  if (actor_.Stopped(context_.stop.load())) return false;
+  // Heard while it waits: the replay takes an actor it never hears for lost.
+  if (Clock::now() - last_stats_ >= kStatsInterval) PublishStats(Clock::now());
+  return true;
+}
+
 bool ActorService::AwaitFirstWeights() {
   const Clock::time_point started = Clock::now();
-  Clock::time_point last_log = started;
-  for (;;) {
-    DrainInputs();
-    if (actor_.Stopped(context_.stop.load())) return false;
-    if (actor_.has_policy()) {
-      spdlog::info("{}: policy version {} after {:.2f} s", actor_.name(), actor_.policy_version(),
-                   Seconds(Clock::now() - started));
-      return true;
-    }
+  const DiscoveryWait::Spec first_weights{actor_.name(), "weights", wire::kWeightsTopic.name,
+                                          /*timeout=*/std::nullopt, /*hint=*/""};
+  const bool came = WaitUntil(first_weights, [this] {
+    if (!KeepWaiting()) return WaitStep::kStopped;
+    if (actor_.has_policy()) return WaitStep::kCame;
     if (auto weights = weights_.Take(kPollInterval))
       actor_.OnWeights(std::move(weights->message), weights->sender);
-    // Heard while it waits: the replay takes an actor it never hears for lost.
-    if (Clock::now() - last_stats_ >= kStatsInterval) PublishStats(Clock::now());
-    if (!actor_.has_policy() && Clock::now() - last_log >= kLogInterval) {
-      last_log = Clock::now();
-      spdlog::info("{}: waiting for weights on '{}' ({:.0f} s)", actor_.name(),
-                   wire::kWeightsTopic.name, Seconds(last_log - started));
-    }
-  }
+    return WaitStep::kWaiting;
+  });
+  if (came)
+    spdlog::info("{}: policy version {} after {:.2f} s", actor_.name(), actor_.policy_version(),
+                 Seconds(Clock::now() - started));
+  return came;
 }
 
 bool ActorService::AwaitReplayReader() {
-  const Clock::time_point started = Clock::now();
-  Clock::time_point last_log = started;
-  while (!wire::WaitForMatched(transitions_, 1, kPollInterval)) {
-    DrainInputs();
-    if (actor_.Stopped(context_.stop.load())) return false;
-    const Clock::time_point now = Clock::now();
-    if (now - last_stats_ >= kStatsInterval) PublishStats(now);
-    if (now - started >= kReaderTimeout) {
-      throw std::runtime_error(
-          actor_.name() + ": no reader matched on '" + wire::kTransitionsTopic.name + "' within " +
-          std::to_string(kReaderTimeout.count()) + " s (is the replay running?)");
-    }
-    if (now - last_log >= kLogInterval) {
-      last_log = now;
-      spdlog::info("{}: waiting for the replay's reader on '{}' ({:.0f} s)", actor_.name(),
-                   wire::kTransitionsTopic.name, Seconds(now - started));
-    }
-  }
-  return true;
+  const DiscoveryWait::Spec replay_reader{actor_.name(), "the replay's reader",
+                                          wire::kTransitionsTopic.name, kReaderTimeout,
+                                          "is the replay running?"};
+  return WaitUntil(replay_reader, [this] {
+    if (wire::WaitForMatched(transitions_, 1, kPollInterval)) return WaitStep::kCame;
+    return KeepWaiting() ? WaitStep::kWaiting : WaitStep::kStopped;
+  });
 }
 
 void ActorService::AwaitAcknowledgments() {

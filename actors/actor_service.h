@@ -136,6 +136,9 @@ class ActorService {
   // lacks (Actor::ResendIfStuck).
   void Wait(WaitTally::Wait wait);
 
+  // The discovery waits (common/discovery_wait.h). One round's inputs: takes what arrived
+  // and publishes the stats when due; false when stopped.
+  bool KeepWaiting();
   // False when stopped before the first weights arrived.
   bool AwaitFirstWeights();
   // The run protocol's discovery rule for `transitions`: one reader (the replay).

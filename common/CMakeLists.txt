@@ -1,10 +1,12 @@
 # What the roles share that is not the wire: configuration, the run protocol's arithmetic, role
-# names, participant options, seeding, durable files, logging, role context, where this
-# binary is; and the child process with a piped stdout that tests and benchmarks start.
+# names, participant options, seeding, durable files, logging, role context, the discovery
+# waits, where this binary is; and the child process with a piped stdout that tests and
+# benchmarks start.
 find_package(spdlog REQUIRED)
 add_library(unthrottle_common STATIC
   child_process.cc
   curve_csv.cc
+  discovery_wait.cc
   durable_file.cc
   json_text.cc
   role_name.cc

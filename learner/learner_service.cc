@@ -7,6 +7,7 @@
 #include <string>
 #include <thread>
 
+#include "common/discovery_wait.h"
 #include "common/role_name.h"
 #include "common/seconds.h"
 #include "learner/checkpoint_file.h"
@@ -22,7 +23,6 @@ using Clock = std::chrono::steady_clock;
 
 constexpr std::chrono::milliseconds kPollInterval{50};
 constexpr std::chrono::seconds kStatsInterval{1};
-constexpr std::chrono::seconds kMatchLogInterval{5};
 
 }  // namespace
 
@@ -62,7 +62,8 @@ void LearnerService::Run() {
   // A restored learner's queue holds the snapshots its checkpoint had not seen evaluated.
   if (!SendSnapshots()) return Halt();
   if (!core_.finished()) {
-    if (!WaitForReader("sample_requests", [this] { return requests_.MatchedReaders(); }))
+    if (!WaitForReader("replay", wire::kSampleRequestsTopic,
+                       [this] { return requests_.MatchedReaders(); }))
       return Halt();
     requests_matched_ = true;
     for (const msg::SampleRequest& request : core_.OpenWindow(Clock::now()))
@@ -153,24 +154,18 @@ void LearnerService::CheckReplay() {
   throw std::runtime_error(*lost);
 }
 
-bool LearnerService::WaitForReader(const char* topic, const std::function<int()>& matched) {
-  const auto start = Clock::now();
-  auto last_log = start;
-  while (matched() < 1) {
+bool LearnerService::WaitForReader(const std::string& peer, const wire::TopicSpec& topic,
+                                   const std::function<int()>& matched) {
+  const DiscoveryWait::Spec reader{RoleName::Learner().str(), "the " + peer + "'s reader",
+                                   topic.name, kMatchTimeout, "is the " + peer + " running?"};
+  return WaitUntil(reader, [&] {
+    if (matched() >= 1) return WaitStep::kCame;
     TakeControl();
-    if (core_.stopped() || core_.suspended()) return false;
-    const auto now = Clock::now();
-    if (now - start > kMatchTimeout)
-      throw std::runtime_error(std::string("learner: no reader matched on ") + topic + " within " +
-                               std::to_string(kMatchTimeout.count()) + " s");
-    if (now - last_log >= kMatchLogInterval) {
-      spdlog::info("learner: waiting for a reader on {} ({:.0f} s)", topic, Seconds(now - start));
-      last_log = now;
-    }
+    if (core_.stopped() || core_.suspended()) return WaitStep::kStopped;
     MaybePublishStats(/*force=*/false);
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
-  }
-  return true;
+    return WaitStep::kWaiting;
+  });
 }
 
 void LearnerService::Halt() {
@@ -216,7 +211,8 @@ void LearnerService::QueueSnapshot(uint64_t env_step, bool final) {
 
 bool LearnerService::SendSnapshots() {
   return eval_.Send(core_, [this] {
-    return WaitForReader("eval_snapshots", [this] { return eval_.MatchedReaders(); });
+    return WaitForReader("evaluator", wire::kEvalSnapshotsTopic,
+                         [this] { return eval_.MatchedReaders(); });
   });
 }
 

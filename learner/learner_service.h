@@ -78,6 +78,7 @@
 #include <map>
 #include <memory>
 #include <optional>
+#include <string>
 
 #include "common/role_context.h"
 #include "common/run_config.h"
@@ -87,6 +88,7 @@
 #include "learner/learner_core.h"
 #include "learner/train_step.h"
 #include "proto/wire/pubsub.h"
+#include "proto/wire/topics.h"
 #include "unthrottle/checkpoint.pb.h"
 #include "unthrottle/messages.pb.h"
 
@@ -126,8 +128,10 @@ class LearnerService {
   // Takes the replay's stats (the other roles' are dropped); when the replay is lost, ends
   // the run as the header says and throws.
   void CheckReplay();
-  // Waits until `matched()` is at least 1; false when stopped or suspended while waiting.
-  bool WaitForReader(const char* topic, const std::function<int()>& matched);
+  // Waits until `matched()`, the readers of `peer` ("replay") on `topic`, is at least 1
+  // (common/discovery_wait.h); false when stopped or suspended while waiting.
+  bool WaitForReader(const std::string& peer, const wire::TopicSpec& topic,
+                     const std::function<int()>& matched);
   // Stopped or suspended while waiting for a reader: the cut when one was asked for, else the
   // checkpoint. Run returns after it.
   void Halt();
