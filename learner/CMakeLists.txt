@@ -30,6 +30,7 @@ add_library(unthrottle_learner STATIC
   eval_channel.cc
   learner_core.cc
   learner_service.cc
+  learner_stats.cc
   run_backend.cc
   train_step.cc
   eigen/actor_network.cc

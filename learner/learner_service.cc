@@ -9,7 +9,6 @@
 
 #include "common/discovery_wait.h"
 #include "common/role_name.h"
-#include "common/seconds.h"
 #include "learner/checkpoint_file.h"
 #include "learner/run_backend.h"
 #include "proto/unthrottle/stats_keys.h"
@@ -22,7 +21,6 @@ namespace {
 using Clock = std::chrono::steady_clock;
 
 constexpr std::chrono::milliseconds kPollInterval{50};
-constexpr std::chrono::seconds kStatsInterval{1};
 
 }  // namespace
 
@@ -35,7 +33,7 @@ LearnerService::LearnerService(const RoleContext& context, LearnerServiceOptions
       core_(context.config, /*repeat_requests=*/options.restore),
       weights_(context.participant, wire::kWeightsTopic),
       requests_(context.participant, wire::kSampleRequestsTopic),
-      stats_(context.participant, wire::kStatsTopic),
+      stats_out_(context.participant, wire::kStatsTopic),
       control_out_(context.participant, wire::kControlTopic),
       batches_(context.participant, wire::kSampleBatchesTopic),
       control_(context.participant, wire::kControlTopic),
@@ -50,8 +48,9 @@ LearnerService::LearnerService(const RoleContext& context, LearnerServiceOptions
 }
 
 void LearnerService::Run() {
-  started_ = last_stats_ = Clock::now();
-  core_.Start(started_);
+  const Clock::time_point started = Clock::now();
+  stats_.Start(started);
+  core_.Start(started);
   const config::RunConfig& config = context_.config;
   spdlog::info("learner: {} updates ({} backend, {} arm){}", core_.total_updates(),
                config.sac().backend(), config.sac().bypass_off() ? "baseline" : "bypass",
@@ -87,7 +86,7 @@ void LearnerService::Run() {
     ResendOutstandingRequests(replay_readers);
     const auto waiting_since = Clock::now();
     std::optional<wire::Received<msg::SampleBatch>> received = batches_.Take(kPollInterval);
-    waiting_ += Clock::now() - waiting_since;
+    stats_.AddWaiting(Clock::now() - waiting_since);
     if (!received) continue;
     const uint64_t index = received->message.request_index();
     if (!core_.Receive(std::move(received->message), Clock::now()))
@@ -202,7 +201,7 @@ void LearnerService::Apply(const msg::SampleBatch& batch) {
 
 void LearnerService::PublishWeights() {
   weights_.Publish(trainer_.Weights(core_.done()));
-  weights_version_ = core_.done();
+  stats_.WeightsPublished(core_.done());
 }
 
 void LearnerService::QueueSnapshot(uint64_t env_step, bool final) {
@@ -237,20 +236,8 @@ void LearnerService::WriteCheckpoint(bool force) {
 
 void LearnerService::MaybePublishStats(bool force) {
   const auto now = Clock::now();
-  if (!force && now - last_stats_ < kStatsInterval) return;
-  const double interval = Seconds(now - last_stats_);
-  msg::Stats stats;
-  stats.set_role(RoleName::Learner().str());
-  stats.set_wall_time_s(Seconds(now - started_));
-  trainer_.AddStats(core_, checkpoints_, weights_version_, interval, stats);
-  auto& values = *stats.mutable_values();
-  values[stats::kWaitFrac] = interval > 0 ? Seconds(waiting_) / interval : 0;
-  const wire::ReceiveStats& received = batches_.stats();
-  values[stats::kBatchGaps] = static_cast<double>(received.gaps);
-  values[stats::kBatchMalformed] = static_cast<double>(received.malformed);
-  stats_.Publish(stats);
-  last_stats_ = now;
-  waiting_ = Clock::duration::zero();
+  if (!force && !stats_.Due(now)) return;
+  stats_out_.Publish(stats_.Take(now, trainer_, core_, checkpoints_, batches_.stats()));
 }
 
 }  // namespace unthrottle::learner

@@ -27,7 +27,7 @@
 //   replay that serves only garbage). The step itself is Trainer (train_step.h), shared with
 //   serial mode.
 // - Stats about once per second: counters, throughput and the mean diagnostics since the
-//   previous publication (learner/diagnostics.h).
+//   previous publication (learner/learner_stats.h, learner/diagnostics.h).
 // - Stops on Control STOP: writes a checkpoint and returns. Control CHECKPOINT writes one at
 //   once.
 // - After update k, in this order: the next request, the evaluation snapshots, the periodic
@@ -86,6 +86,7 @@
 #include "learner/checkpoint_file.h"
 #include "learner/eval_channel.h"
 #include "learner/learner_core.h"
+#include "learner/learner_stats.h"
 #include "learner/train_step.h"
 #include "proto/wire/pubsub.h"
 #include "proto/wire/topics.h"
@@ -149,6 +150,7 @@ class LearnerService {
   // The cut: acknowledgments, checkpoint, Control CUT.
   void Cut();
   void WriteCheckpoint(bool force = false);
+  // Publishes the stats (LearnerStats) when due or `force`.
   void MaybePublishStats(bool force);
 
   const RoleContext& context_;
@@ -160,7 +162,7 @@ class LearnerService {
 
   wire::Publisher<msg::PolicyWeights> weights_;
   wire::Publisher<msg::SampleRequest> requests_;
-  wire::Publisher<msg::Stats> stats_;
+  wire::Publisher<msg::Stats> stats_out_;
   wire::Publisher<msg::Control> control_out_;
   wire::Subscriber<msg::SampleBatch> batches_;
   wire::Subscriber<msg::Control> control_;
@@ -171,12 +173,7 @@ class LearnerService {
   CheckpointWriter checkpoints_;
 
   bool requests_matched_ = false;
-
-  // Stats.
-  Clock::time_point started_;
-  Clock::time_point last_stats_;
-  Clock::duration waiting_{0};
-  uint64_t weights_version_ = 0;
+  LearnerStats stats_;
 };
 
 }  // namespace unthrottle::learner

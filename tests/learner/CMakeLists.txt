@@ -30,6 +30,11 @@ target_link_libraries(unthrottle_learner_train_step_tests PRIVATE unthrottle_lea
   GTest::gtest_main)
 gtest_discover_tests(unthrottle_learner_train_step_tests)
 
+# The learner's stats without the wire: when due, and what the loop adds to the trainer's.
+add_executable(unthrottle_learner_stats_tests learner_stats_test.cc)
+target_link_libraries(unthrottle_learner_stats_tests PRIVATE unthrottle_learner GTest::gtest_main)
+gtest_discover_tests(unthrottle_learner_stats_tests)
+
 # The learner's side of the evaluator over DDS against the test playing the evaluator.
 add_executable(unthrottle_learner_eval_channel_tests eval_channel_test.cc)
 target_link_libraries(unthrottle_learner_eval_channel_tests PRIVATE unthrottle_learner

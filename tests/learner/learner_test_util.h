@@ -84,6 +84,20 @@ inline config::SacConfig Sac(std::vector<int> hidden, bool bypass_off = true) {
   return sac;
 }
 
+// A run a test trains on in milliseconds: T = 100, ls = 10 (U = 90 updates), one hidden
+// layer of 8, one thread.
+inline config::RunConfig SmallTrainingRun(int obs_dim, int act_dim, int batch_size) {
+  config::RunConfig config;
+  config.set_total_steps(100);
+  config.mutable_env()->set_obs_dim(obs_dim);
+  config.mutable_env()->set_act_dim(act_dim);
+  config.mutable_replay()->set_learning_starts(10);
+  config.mutable_sac()->add_hidden(8);
+  config.mutable_sac()->set_batch_size(batch_size);
+  config.mutable_sac()->set_num_threads(1);
+  return config;
+}
+
 inline bool SameCheckpoint(const ckpt::Checkpoint& a, const ckpt::Checkpoint& b,
                            std::string* difference = nullptr) {
   google::protobuf::util::MessageDifferencer differencer;

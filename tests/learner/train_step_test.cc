@@ -22,18 +22,7 @@ constexpr int kObs = 2;
 constexpr int kAct = 1;
 constexpr int kBatch = 8;
 
-// T = 100, ls = 10: U = 90 updates.
-config::RunConfig MakeConfig() {
-  config::RunConfig config;
-  config.set_total_steps(100);
-  config.mutable_env()->set_obs_dim(kObs);
-  config.mutable_env()->set_act_dim(kAct);
-  config.mutable_replay()->set_learning_starts(10);
-  config.mutable_sac()->add_hidden(8);
-  config.mutable_sac()->set_batch_size(kBatch);
-  config.mutable_sac()->set_num_threads(1);
-  return config;
-}
+config::RunConfig MakeConfig() { return testing::SmallTrainingRun(kObs, kAct, kBatch); }
 
 msg::SampleBatch Batch(Rng& rng, uint64_t index, bool nan_reward) {
   msg::SampleBatch batch = testing::ToSampleBatch(testing::RandomBatch(rng, kBatch, kObs, kAct),
