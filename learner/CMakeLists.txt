@@ -27,10 +27,12 @@ target_link_libraries(unthrottle_torch_backend PRIVATE unthrottle_torch_backend_
 
 add_library(unthrottle_learner STATIC
   backend_factory.cc
+  control_channel.cc
   eval_channel.cc
   learner_core.cc
   learner_service.cc
   learner_stats.cc
+  replay_watch.cc
   run_backend.cc
   train_step.cc
   eigen/actor_network.cc

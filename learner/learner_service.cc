@@ -2,7 +2,6 @@
 
 #include <spdlog/spdlog.h>
 
-#include <algorithm>
 #include <stdexcept>
 #include <string>
 #include <thread>
@@ -11,8 +10,6 @@
 #include "common/role_name.h"
 #include "learner/checkpoint_file.h"
 #include "learner/run_backend.h"
-#include "proto/unthrottle/stats_keys.h"
-#include "proto/wire/error.h"
 #include "proto/wire/topics.h"
 
 namespace unthrottle::learner {
@@ -34,11 +31,10 @@ LearnerService::LearnerService(const RoleContext& context, LearnerServiceOptions
       weights_(context.participant, wire::kWeightsTopic),
       requests_(context.participant, wire::kSampleRequestsTopic),
       stats_out_(context.participant, wire::kStatsTopic),
-      control_out_(context.participant, wire::kControlTopic),
       batches_(context.participant, wire::kSampleBatchesTopic),
-      control_(context.participant, wire::kControlTopic),
+      control_(context.participant),
       eval_(context.participant),
-      stats_in_(context.participant, wire::kStatsTopic, wire::ReaderKind::kObserver),
+      replay_(context.participant, options.replay_lost_after),
       checkpoints_(context.run_dir,
                    restored_ ? std::optional<uint64_t>(restored_->request_index()) : std::nullopt) {
   if (!restored_) return;
@@ -112,43 +108,15 @@ void LearnerService::Run() {
 
 void LearnerService::TakeControl() {
   if (context_.stop.load()) core_.Suspend(Clock::now(), /*by_host=*/true);
-  while (std::optional<wire::Received<msg::Control>> control = control_.Poll()) {
-    switch (control->message.command()) {
-      case msg::Control::COMMAND_STOP:
-        spdlog::info("learner: STOP from {} ({})", control->sender, control->message.reason());
-        core_.Stop();
-        break;
-      case msg::Control::COMMAND_CHECKPOINT:
-        WriteCheckpoint();
-        break;
-      case msg::Control::COMMAND_SUSPEND:
-        spdlog::info("learner: SUSPEND from {} ({}): cutting the run after the next update",
-                     control->sender, control->message.reason());
-        core_.Suspend(Clock::now(), /*by_host=*/false);
-        break;
-      default:
-        break;
-    }
-  }
+  control_.Take(core_, Clock::now(), [this] { WriteCheckpoint(); });
 }
 
 void LearnerService::CheckReplay() {
-  while (std::optional<wire::Received<msg::Stats>> stats = stats_in_.Poll())
-    if (stats->message.role() == RoleName::Replay().str()) core_.HeardFromReplay(Clock::now());
-  const std::optional<std::string> lost =
-      core_.ReplayLost(Clock::now(), options_.replay_lost_after);
+  const std::optional<std::string> lost = replay_.Lost(core_, Clock::now());
   if (!lost) return;
   spdlog::error("{}", *lost);
   WriteCheckpoint();
-  msg::Control stop;
-  stop.set_command(msg::Control::COMMAND_STOP);
-  stop.set_reason(*lost);
-  try {
-    control_out_.Publish(stop);
-    control_out_.WaitForAcknowledgments(std::chrono::seconds(5));
-  } catch (const wire::WireError& error) {
-    spdlog::warn("learner: STOP not published: {}", error.what());
-  }
+  control_.Stop(*lost);
   MaybePublishStats(/*force=*/true);
   throw std::runtime_error(*lost);
 }
@@ -218,13 +186,7 @@ bool LearnerService::SendSnapshots() {
 void LearnerService::Cut() {
   eval_.AwaitCut(core_, kPollInterval, [this] { MaybePublishStats(/*force=*/false); });
   WriteCheckpoint(/*force=*/true);
-  msg::Control cut;
-  cut.set_command(msg::Control::COMMAND_CUT);
-  cut.set_reason("suspended after update " + std::to_string(core_.done()));
-  cut.set_update(core_.done());
-  control_out_.Publish(cut);
-  if (!control_out_.WaitForAcknowledgments(std::chrono::seconds(5)))
-    spdlog::warn("learner: not every role acknowledged the cut within 5 s");
+  control_.Cut(core_.done());
   MaybePublishStats(/*force=*/true);
   spdlog::info("learner: cut after {} of {} updates ({} snapshots left to evaluate)", core_.done(),
                core_.total_updates(), core_.unacknowledged_snapshots());

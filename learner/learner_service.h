@@ -69,7 +69,10 @@
 // What the learner decides (the request window, the order of batches, what follows index k,
 // the snapshots awaiting acknowledgment, when to cut) is LearnerCore (learner_core.h), tested
 // without DDS; the evaluator's topics and the waits for its acknowledgments are EvalChannel
-// (eval_channel.h); this service is the loop around them, the backend and the wire.
+// (eval_channel.h), `control` is ControlChannel (control_channel.h), the replay's heartbeat
+// on `stats` is ReplayWatch (replay_watch.h), the stats are LearnerStats (learner_stats.h)
+// and the discovery waits DiscoveryWait (common/discovery_wait.h); this service is the loop
+// around them, the backend and the wire.
 
 #include <chrono>
 #include <cstdint>
@@ -84,9 +87,11 @@
 #include "common/run_config.h"
 #include "learner/backend.h"
 #include "learner/checkpoint_file.h"
+#include "learner/control_channel.h"
 #include "learner/eval_channel.h"
 #include "learner/learner_core.h"
 #include "learner/learner_stats.h"
+#include "learner/replay_watch.h"
 #include "learner/train_step.h"
 #include "proto/wire/pubsub.h"
 #include "proto/wire/topics.h"
@@ -123,11 +128,10 @@ class LearnerService {
  private:
   using Clock = std::chrono::steady_clock;
 
-  // Hands the control messages and the host's stop signal to the core (STOP, SUSPEND) and
-  // writes a checkpoint on Control CHECKPOINT.
+  // Hands the control messages (ControlChannel::Take) and the host's stop signal to the core
+  // and writes a checkpoint on Control CHECKPOINT.
   void TakeControl();
-  // Takes the replay's stats (the other roles' are dropped); when the replay is lost, ends
-  // the run as the header says and throws.
+  // When the replay is lost (ReplayWatch), ends the run as the header says and throws.
   void CheckReplay();
   // Waits until `matched()`, the readers of `peer` ("replay") on `topic`, is at least 1
   // (common/discovery_wait.h); false when stopped or suspended while waiting.
@@ -163,13 +167,11 @@ class LearnerService {
   wire::Publisher<msg::PolicyWeights> weights_;
   wire::Publisher<msg::SampleRequest> requests_;
   wire::Publisher<msg::Stats> stats_out_;
-  wire::Publisher<msg::Control> control_out_;
   wire::Subscriber<msg::SampleBatch> batches_;
-  wire::Subscriber<msg::Control> control_;
+  ControlChannel control_;
   // eval_snapshots and eval_results.
   EvalChannel eval_;
-  // Every role's stats, as an observer: whether the replay is alive.
-  wire::Subscriber<msg::Stats> stats_in_;
+  ReplayWatch replay_;
   CheckpointWriter checkpoints_;
 
   bool requests_matched_ = false;

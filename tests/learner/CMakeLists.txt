@@ -41,6 +41,13 @@ target_link_libraries(unthrottle_learner_eval_channel_tests PRIVATE unthrottle_l
   GTest::gtest_main)
 gtest_discover_tests(unthrottle_learner_eval_channel_tests DISCOVERY_TIMEOUT 60)
 
+# The learner's side of `control` and its watch on the replay's heartbeat over DDS, against
+# the test playing the other roles.
+add_executable(unthrottle_learner_control_tests control_channel_test.cc replay_watch_test.cc)
+target_link_libraries(unthrottle_learner_control_tests PRIVATE unthrottle_learner
+  GTest::gtest_main)
+gtest_discover_tests(unthrottle_learner_control_tests DISCOVERY_TIMEOUT 60)
+
 # The learner role over DDS against the test playing its counterparts.
 add_executable(unthrottle_learner_service_tests learner_service_test.cc)
 target_link_libraries(unthrottle_learner_service_tests PRIVATE unthrottle_learner GTest::gtest_main)

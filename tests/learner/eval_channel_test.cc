@@ -6,9 +6,7 @@
 #include "learner/eval_channel.h"
 
 #include <gtest/gtest.h>
-#include <unistd.h>
 
-#include <atomic>
 #include <chrono>
 #include <functional>
 #include <string>
@@ -18,24 +16,16 @@
 #include "proto/wire/participant.h"
 #include "proto/wire/pubsub.h"
 #include "proto/wire/topics.h"
+#include "tests/learner/wire_test_util.h"
 
 namespace unthrottle::learner {
 namespace {
 
+using testing::Options;
+using testing::UniqueRunId;
+
 using std::chrono::milliseconds;
 using std::chrono::seconds;
-
-std::string UniqueRunId() {
-  static std::atomic<int> counter{0};
-  return "eval-channel-" + std::to_string(::getpid()) + "-" + std::to_string(counter++);
-}
-
-wire::ParticipantOptions Options(const std::string& run_id, const std::string& sender) {
-  wire::ParticipantOptions options;
-  options.run_id = run_id;
-  options.sender = sender;
-  return options;
-}
 
 // A run of 40 steps; the tests queue its snapshots themselves.
 config::RunConfig MakeConfig() {
@@ -46,7 +36,7 @@ config::RunConfig MakeConfig() {
 
 // The channel on the learner's participant and the evaluator's endpoints on another.
 struct Sides {
-  const std::string run_id = UniqueRunId();
+  const std::string run_id = UniqueRunId("eval-channel");
   wire::Participant learner{Options(run_id, "learner")};
   wire::Participant evaluator{Options(run_id, "evaluator")};
   LearnerCore core{MakeConfig(), /*repeat_requests=*/false};

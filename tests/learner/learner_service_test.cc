@@ -24,9 +24,13 @@
 #include "proto/wire/pubsub.h"
 #include "proto/wire/topics.h"
 #include "tests/learner/learner_test_util.h"
+#include "tests/learner/wire_test_util.h"
 
 namespace unthrottle::learner {
 namespace {
+
+using testing::Options;
+using testing::UniqueRunId;
 
 namespace fs = std::filesystem;
 using Clock = std::chrono::steady_clock;
@@ -37,22 +41,10 @@ constexpr int kObs = 2;
 constexpr int kAct = 1;
 constexpr int kBatch = 16;
 
-std::string UniqueRunId(const std::string& tag) {
-  static std::atomic<int> counter{0};
-  return "learner-" + tag + "-" + std::to_string(::getpid()) + "-" + std::to_string(counter++);
-}
-
-wire::ParticipantOptions Options(const std::string& run_id, const std::string& sender) {
-  wire::ParticipantOptions options;
-  options.run_id = run_id;
-  options.sender = sender;
-  return options;
-}
-
 // T = 40, ls = 10, ups = 1: U = 30 updates; evaluation every 10 steps.
 config::RunConfig MakeConfig(const std::string& tag) {
   config::RunConfig config;
-  config.set_run_id(UniqueRunId(tag));
+  config.set_run_id(UniqueRunId("learner-" + tag));
   config.set_seed(3);
   config.set_total_steps(40);
   config.mutable_env()->set_obs_dim(kObs);
