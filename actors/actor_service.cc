@@ -3,13 +3,12 @@
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
-#include <filesystem>
 #include <optional>
 #include <stdexcept>
 #include <string>
 #include <utility>
 
-#include "actors/actor_state_file.h"
+#include "actors/actor_state_store.h"
 #include "common/discovery_wait.h"
 #include "common/seconds.h"
 #include "proto/unthrottle/stats_keys.h"
@@ -42,20 +41,7 @@ ActorService::ActorService(const RoleContext& context, uint32_t actor_id,
       credit_(context.participant, wire::kCreditTopic),
       control_(context.participant, wire::kControlTopic),
       last_stats_(Clock::now()) {
-  if (!options_.restore) return;
-  const std::filesystem::path path = ActorStatePath(context.run_dir, actor_id);
-  std::optional<state::ActorState> saved;
-  try {
-    saved = ReadActorState(path);
-  } catch (const std::runtime_error& error) {
-    spdlog::error("{}: ignoring the saved state: {}", actor_.name(), error.what());
-  }
-  if (saved) {
-    actor_.Restore(std::move(*saved), path.string());
-  } else {
-    spdlog::info("{}: no saved state in {}; continuing from what the replay holds", actor_.name(),
-                 path.string());
-  }
+  if (options_.restore) RestoreFromRunFolder(context.run_dir, actor_);
 }
 
 void ActorService::DrainInputs() {
@@ -199,13 +185,7 @@ void ActorService::Suspend(const char* why) {
   }
   Publish(out);
   AwaitAcknowledgments();
-  const std::filesystem::path path = ActorStatePath(context_.run_dir, actor_.actor_id());
-  try {
-    WriteActorState(*actor_.SavedState(), path);
-    spdlog::info("{}: state saved to {}", actor_.name(), path.string());
-  } catch (const std::exception& error) {
-    spdlog::error("{}: state not saved: {}", actor_.name(), error.what());
-  }
+  SaveToRunFolder(context_.run_dir, actor_);
   PublishStats(Clock::now());
   spdlog::info("{}: {} after {} steps ({} sent)", actor_.name(), why, actor_.steps(),
                actor_.core().sent());

@@ -81,8 +81,9 @@
 // restarted replay lacks, when to send again) is ActorCore (actor_core.h); the actor with its
 // environments, policy, pending batch, recoveries and stats is Actor (actor.h), both tested
 // without DDS. This service is the loop around Actor: it takes from the wire, calls it and
-// publishes what it returns, and does the waits that need the wire (the first weights, the
-// replay's reader, acknowledgments).
+// publishes what it returns, reads and writes the actor's state in the run folder
+// (actor_state_store.h), and does the waits that need the wire (the first weights and the
+// replay's reader, common/discovery_wait.h; acknowledgments).
 
 #include <chrono>
 #include <cstdint>

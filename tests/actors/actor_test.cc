@@ -1,17 +1,22 @@
 // The actor without the wire (actors/actor.h): what it sends for each credit, weights, control
 // message and new replay reader; the reconcile with a saved state or with what the replay
-// holds, the catch-up of a restarted replay, starting over, the resends while it waits, and
-// suspend and finish.
+// holds, the catch-up of a restarted replay, starting over, the resends while it waits,
+// suspend and finish; and its state in the run folder (actors/actor_state_store.h).
 
 #include "actors/actor.h"
 
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <chrono>
 #include <cstdint>
+#include <filesystem>
+#include <fstream>
+#include <string>
 #include <vector>
 
 #include "actor_core_test_util.h"
+#include "actors/actor_state_store.h"
 #include "proto/unthrottle/stats_keys.h"
 #include "tests/actors/policy_test_util.h"
 
@@ -355,6 +360,63 @@ TEST_F(ActorTest, TheReplayIsTakenForLostAfterTheStatedSilenceOfItsCredit) {
   const std::optional<std::string> lost = actor.ReplayLost(start_ + seconds(60), seconds(60));
   ASSERT_TRUE(lost);
   EXPECT_NE(lost->find("no credit from the replay for 60 s"), std::string::npos) << *lost;
+}
+
+// The actor's state in the run folder (actor_state_store.h).
+class ActorStateStoreTest : public ActorTest {
+ protected:
+  ActorStateStoreTest()
+      : run_dir_(std::filesystem::temp_directory_path() /
+                 ("actor_state_store_test_" + std::to_string(::getpid()))) {
+    std::filesystem::remove_all(run_dir_);
+    std::filesystem::create_directories(run_dir_);
+  }
+  ~ActorStateStoreTest() override { std::filesystem::remove_all(run_dir_); }
+
+  const std::filesystem::path run_dir_;
+};
+
+TEST_F(ActorStateStoreTest, WhatASuspendedActorSavesARestartedOneIsHandedBack) {
+  Actor original(config_, /*actor_id=*/0, start_);
+  original.OnWeights(Weights(/*version=*/4), "learner");
+  original.OnCredit(Credit(6, 0, 0, 0), start_);
+  StepWhileAllowed(original, start_);
+  original.Suspend(start_);
+  ASSERT_TRUE(SaveToRunFolder(run_dir_, original));
+  EXPECT_TRUE(std::filesystem::exists(run_dir_ / "actor_state" / "actor-0.state"));
+
+  Actor restarted(config_, /*actor_id=*/0, start_);
+  ASSERT_TRUE(RestoreFromRunFolder(run_dir_, restarted));
+  ASSERT_TRUE(restarted.has_policy()) << "the saved policy is loaded at once";
+  EXPECT_EQ(restarted.policy_version(), 4u);
+}
+
+TEST_F(ActorStateStoreTest, WithoutASavedStateTheActorStartsAsItIs) {
+  Actor actor(config_, 0, start_);
+  EXPECT_FALSE(RestoreFromRunFolder(run_dir_, actor));
+  EXPECT_FALSE(actor.has_policy());
+}
+
+TEST_F(ActorStateStoreTest, AStateThatDoesNotParseIsIgnored) {
+  Actor actor(config_, 0, start_);
+  const std::filesystem::path path = run_dir_ / "actor_state" / "actor-0.state";
+  std::filesystem::create_directories(path.parent_path());
+  std::ofstream(path) << "not a state";
+  EXPECT_FALSE(RestoreFromRunFolder(run_dir_, actor));
+  EXPECT_FALSE(actor.has_policy());
+}
+
+TEST_F(ActorStateStoreTest, NothingIsSavedBeforeTheFirstCreditOrWhereTheFolderCannotBeWritten) {
+  Actor actor(config_, 0, start_);
+  actor.OnWeights(Weights(), "learner");
+  EXPECT_FALSE(SaveToRunFolder(run_dir_, actor)) << "no credit yet";
+  actor.OnCredit(Credit(6, 0, 0, 0), start_);
+  actor.Suspend(start_);
+  // A file where the run folder should be: the state's folder cannot be made.
+  const std::filesystem::path not_a_folder = run_dir_ / "file";
+  std::ofstream(not_a_folder) << "x";
+  EXPECT_FALSE(SaveToRunFolder(not_a_folder, actor));
+  EXPECT_FALSE(std::filesystem::exists(run_dir_ / "actor_state"));
 }
 
 }  // namespace
