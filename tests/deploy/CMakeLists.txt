@@ -7,7 +7,9 @@ add_executable(deploy_tests
   fault_test.cc
   role_stop_test.cc
   capacity_test.cc)
-target_link_libraries(deploy_tests PRIVATE unthrottle_deploy GTest::gtest_main)
+# The lockstep test asks the eigen backend's step (learner/eigen/sac_step.h) whether its shape
+# splits over threads.
+target_link_libraries(deploy_tests PRIVATE unthrottle_deploy Eigen3::Eigen GTest::gtest_main)
 # Process mode starts the role executables from the test's own folder (build/bin); the resume
 # test also runs the `unthrottle` command there.
 add_dependencies(deploy_tests unthrottle-actor unthrottle-replay unthrottle-learner
