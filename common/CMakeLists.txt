@@ -1,9 +1,10 @@
 # What the roles share that is not the wire: configuration, the run protocol's arithmetic, role
-# names, participant options, seeding, durable files, logging, role context, the discovery
-# waits, where this binary is; and the child process with a piped stdout that tests and
-# benchmarks start.
+# names, the actors' step count as read off the topics, participant options, seeding, durable
+# files, logging, role context, the discovery waits, where this binary is; and the child
+# process with a piped stdout that tests and benchmarks start.
 find_package(spdlog REQUIRED)
 add_library(unthrottle_common STATIC
+  actor_step_tally.cc
   child_process.cc
   curve_csv.cc
   discovery_wait.cc

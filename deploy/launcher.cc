@@ -13,6 +13,7 @@
 #include <set>
 #include <sstream>
 
+#include "common/actor_step_tally.h"
 #include "common/json_text.h"
 #include "common/role_name.h"
 #include "common/run_config.h"
@@ -97,8 +98,7 @@ class Launch {
     if (!outcome_.curve.empty()) progress.last_eval = outcome_.curve.back();
     auto report = [&] {
       progress.elapsed_s = Seconds(Clock::now() - started_);
-      progress.env_steps = 0;
-      for (const auto& [actor, steps] : steps_by_actor_) progress.env_steps += steps;
+      progress.env_steps = actor_steps_.total();
       if (progress.last_eval && progress.last_eval->final())
         progress.env_steps = config_.total_steps();
       progress.steps_per_s = progress.elapsed_s > 0 ? progress.env_steps / progress.elapsed_s : 0;
@@ -123,8 +123,7 @@ class Launch {
           }
         }
         while (auto episode = episodes_.Poll()) {
-          uint64_t& steps = steps_by_actor_[episode->message.actor_id()];
-          steps = std::max<uint64_t>(steps, episode->message.total_steps());
+          actor_steps_.Note(episode->message);
           tensorboard_.Record(episode->message);
         }
         TakeControl();
@@ -234,6 +233,7 @@ class Launch {
                  << "}\n";
       stats_log_.flush();
       tensorboard_.Record(received->sender, received->message);
+      actor_steps_.Note(received->sender, received->message);
       last_stats_[received->sender] = Clock::now();
       outcome_.final_stats[received->sender] = std::move(received->message);
     }
@@ -355,7 +355,9 @@ class Launch {
   RoleHost* host_ = nullptr;
   Clock::time_point started_;
   std::set<std::pair<uint64_t, bool>> seen_results_;
-  std::map<uint32_t, uint64_t> steps_by_actor_;
+  // RunProgress::env_steps: from the actors' stats as well as their episode ends, so that it
+  // moves within an episode.
+  ActorStepTally actor_steps_;
   std::map<std::string, Clock::time_point> last_stats_;
   std::map<std::string, int> restarts_;
   std::vector<std::pair<RoleExit, Clock::time_point>> pending_clean_;

@@ -4,7 +4,6 @@
 
 #include <algorithm>
 
-#include "common/role_name.h"
 #include "proto/unthrottle/stats_keys.h"
 
 namespace unthrottle::tb {
@@ -22,17 +21,6 @@ void SortByTag(std::vector<Scalar>& scalars) {
 }
 
 }  // namespace
-
-int64_t ScalarMapper::ActorSteps() const {
-  uint64_t sum = 0;
-  for (const auto& [actor, steps] : actor_steps_) sum += steps;
-  return static_cast<int64_t>(sum);
-}
-
-void ScalarMapper::NoteActorSteps(const std::string& actor, uint64_t steps) {
-  uint64_t& largest = actor_steps_[actor];
-  largest = std::max(largest, steps);
-}
 
 ScalarEvent ScalarMapper::Map(const std::string& sender, const msg::Stats& stats) {
   ScalarEvent event;
@@ -62,17 +50,16 @@ ScalarEvent ScalarMapper::Map(const std::string& sender, const msg::Stats& stats
     }
     last_replay_ = reading;
   } else {
-    const double steps = ValueOr(stats, stats::kActorSteps, -1);
-    if (IsActorName(sender) && steps >= 0) NoteActorSteps(sender, static_cast<uint64_t>(steps));
-    event.step = ActorSteps();
+    actor_steps_.Note(sender, stats);
+    event.step = static_cast<int64_t>(actor_steps_.total());
   }
   return event;
 }
 
 ScalarEvent ScalarMapper::Map(const msg::EpisodeSummary& episode) {
-  NoteActorSteps(RoleName::Actor(episode.actor_id()).str(), episode.total_steps());
+  actor_steps_.Note(episode);
   ScalarEvent event;
-  event.step = ActorSteps();
+  event.step = static_cast<int64_t>(actor_steps_.total());
   event.scalars = {{"episode/length", static_cast<double>(episode.length())},
                    {"episode/score", episode.score()},
                    {"episode/train_return", episode.train_return()}};

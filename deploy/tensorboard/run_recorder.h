@@ -23,11 +23,11 @@
 
 #include <cstdint>
 #include <filesystem>
-#include <map>
 #include <optional>
 #include <string>
 #include <vector>
 
+#include "common/actor_step_tally.h"
 #include "deploy/tensorboard/event_writer.h"
 #include "unthrottle/config.pb.h"
 #include "unthrottle/messages.pb.h"
@@ -51,10 +51,7 @@ class ScalarMapper {
     double wall_time_s = 0;
     double inserted = 0, served = 0, collected = 0;
   };
-  int64_t ActorSteps() const;
-  void NoteActorSteps(const std::string& actor, uint64_t steps);
-
-  std::map<std::string, uint64_t> actor_steps_;  // "actor/<id>": the largest seen
+  ActorStepTally actor_steps_;
   std::optional<ReplayReading> last_replay_;
 };
 
