@@ -19,6 +19,12 @@ add_dependencies(study_command_test unthrottle unthrottle-actor unthrottle-repla
                  unthrottle-learner unthrottle-evaluator)
 gtest_discover_tests(study_command_test PROPERTIES TIMEOUT 600)
 
+# The learner threads each run of a study gets (--jobs, sac.num_threads), from its run_info.txt.
+add_executable(sweep_learner_threads_test sweep_learner_threads_test.cc)
+target_link_libraries(sweep_learner_threads_test PRIVATE unthrottle_common GTest::gtest_main)
+add_dependencies(sweep_learner_threads_test unthrottle)
+gtest_discover_tests(sweep_learner_threads_test PROPERTIES TIMEOUT 600)
+
 # The driving study end to end (the `unthrottle` executable beside the test) and a lockstep
 # "drive" run through the launcher.
 add_executable(drive_study_test drive_study_test.cc)
