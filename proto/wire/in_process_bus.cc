@@ -6,18 +6,6 @@
 namespace unthrottle::wire {
 namespace {
 
-// Lets std::condition_variable_any release and retake a Mutex the caller holds (through a
-// MutexLock): the analysis sees the lock held across the wait, which is what the caller relies on.
-class WaitableMutex {
- public:
-  explicit WaitableMutex(Mutex& mutex) : mutex_(mutex) {}
-  void lock() UNTHROTTLE_THREAD_ATTRIBUTE(no_thread_safety_analysis) { mutex_.Lock(); }
-  void unlock() UNTHROTTLE_THREAD_ATTRIBUTE(no_thread_safety_analysis) { mutex_.Unlock(); }
-
- private:
-  Mutex& mutex_;
-};
-
 size_t Capacity(const TopicSpec& topic, ReaderKind kind) {
   if (kind == ReaderKind::kObserver) return kObserverDepth;
   if (topic.kind == TopicKind::kLatestState) return 1;
@@ -41,10 +29,8 @@ InProcessHistory::Push InProcessHistory::Add(InProcessSample sample, bool may_bl
   blocked = false;
   if (samples_.size() >= capacity_ && blocks_ && may_block) {
     blocked = true;
-    WaitableMutex waitable(mutex_);
     while (samples_.size() >= capacity_ && !closed_) {
-      if (has_room_.wait_until(waitable, deadline) == std::cv_status::timeout &&
-          samples_.size() >= capacity_ && !closed_)
+      if (!has_room_.WaitUntil(mutex_, deadline) && samples_.size() >= capacity_ && !closed_)
         return Push::kTimedOut;
     }
   }
@@ -53,23 +39,22 @@ InProcessHistory::Push InProcessHistory::Add(InProcessSample sample, bool may_bl
   samples_.push_back(std::move(sample));
   if (samples_.size() == 1) {
     SetTriggered(true);
-    has_sample_.notify_one();
+    has_sample_.Signal();
   }
   return Push::kDelivered;
 }
 
 InProcessSample InProcessHistory::Take(std::chrono::steady_clock::time_point deadline) {
   MutexLock lock(mutex_);
-  WaitableMutex waitable(mutex_);
   while (samples_.empty()) {
     // A poll (the roles' loops poll every reader in turn) returns without a system call.
     if (std::chrono::steady_clock::now() >= deadline) return nullptr;
-    has_sample_.wait_until(waitable, deadline);
+    has_sample_.WaitUntil(mutex_, deadline);
   }
   InProcessSample sample = std::move(samples_.front());
   samples_.pop_front();
   if (samples_.empty()) SetTriggered(false);
-  if (blocks_) has_room_.notify_all();
+  if (blocks_) has_room_.SignalAll();
   return sample;
 }
 
@@ -77,7 +62,7 @@ void InProcessHistory::Close() {
   MutexLock lock(mutex_);
   closed_ = true;
   samples_.clear();
-  has_room_.notify_all();
+  has_room_.SignalAll();
 }
 
 uint64_t InProcessTopic::AddWriter() {

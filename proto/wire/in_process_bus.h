@@ -5,9 +5,9 @@
 // bus, and only with each other: an endpoint of the same topic on DDS (another process, or a
 // participant here that does not name it) never meets them.
 //
-// RawWriter and RawReader (raw_endpoint.h) sit on top and keep the wire's promises on it:
-// sequence numbers, gaps, rejection counts and hop times are theirs. What the bus itself
-// promises, per topic (TopicSpec), so that the roles see what they see on DDS:
+// RawWriter and RawReader (raw_endpoint.h) sit on top (through bus_endpoint.cc) and keep the wire's
+// promises on it: sequence numbers, gaps, rejection counts and hop times are theirs. What the bus
+// itself promises, per topic (TopicSpec), so that the roles see what they see on DDS:
 // - Reliable, in order per writer; a write reaches every reader matched when it starts.
 // - Matching is immediate: a reader counts among a writer's matched readers from its
 //   construction to its destruction, and the other way round (no discovery delay).
@@ -28,7 +28,6 @@
 #include <dds/dds.h>
 
 #include <chrono>
-#include <condition_variable>
 #include <cstdint>
 #include <deque>
 #include <map>
@@ -78,9 +77,8 @@ class InProcessHistory {
   const bool blocks_;  // a full history holds back keep-all writers (a member kData reader)
   const dds_entity_t guard_;
   Mutex mutex_;
-  // Both wait on mutex_ (through its std::mutex-like adaptor in the .cc).
-  std::condition_variable_any has_sample_;
-  std::condition_variable_any has_room_;
+  CondVar has_sample_;  // a reader waits in Take
+  CondVar has_room_;    // a writer waits in Add
   std::deque<InProcessSample> samples_ UNTHROTTLE_GUARDED_BY(mutex_);
   bool closed_ UNTHROTTLE_GUARDED_BY(mutex_) = false;
 };
