@@ -28,11 +28,13 @@ struct TopicSpec {
   // kData: what the writer keeps for readers that have not acknowledged. 0: every sample
   // (keep-all), so a reader that stops acknowledging (its process killed, its host cut off)
   // holds the writer back at its watermark until DDS declares that reader's participant gone
-  // (the lease, deploy/dds/README.md). N > 0: the newest N (keep-last), so no reader ever
-  // holds the writer back; a reader that falls N samples behind loses the older ones (gaps).
-  // For topics whose messages are sent again anyway: credit (republished), evaluation
-  // snapshots (resent until answered). N x message size must stay below the writer's
-  // watermark (Internal/Watermarks/WhcHigh, 500 kB), or a silent reader blocks it again.
+  // (the lease, deploy/dds/README.md). N > 0: the newest N (keep-last): Cyclone never
+  // throttles a keep-last writer (it gives it the maximum watermark), so no remote reader
+  // ever holds it back, however large N x message size; a reader that falls N samples behind
+  // loses the older ones (gaps). N bounds only the memory a silent reader costs (N messages
+  // kept for it). For topics whose messages are sent again anyway: credit (republished),
+  // evaluation snapshots (resent until answered). A full local reader (same process, or the
+  // in-process bus) still holds a keep-last writer back, at most max_blocking.
   int32_t writer_depth = 0;
 };
 
@@ -62,8 +64,9 @@ inline constexpr TopicSpec kTransitionsTopic{"transitions", TopicKind::kData};
 inline constexpr TopicSpec kEpisodesTopic{"episodes", TopicKind::kData};
 inline constexpr TopicSpec kSampleRequestsTopic{"sample_requests", TopicKind::kData};
 inline constexpr TopicSpec kSampleBatchesTopic{"sample_batches", TopicKind::kData};
-// The learner resends a snapshot until its result comes back, and a driving policy's snapshot
-// is about 300 kB: one kept, so a dead evaluator never blocks the learner.
+// The learner resends a snapshot until its result comes back: one kept, so a dead evaluator
+// never blocks the learner and costs at most one snapshot of memory (a driving policy's is
+// about 300 kB).
 inline constexpr TopicSpec kEvalSnapshotsTopic{"eval_snapshots", TopicKind::kData,
                                                /*max_samples=*/1024,
                                                /*max_blocking=*/std::chrono::seconds(10),
