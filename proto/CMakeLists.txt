@@ -35,6 +35,8 @@ target_compile_options(unthrottle_messages PRIVATE -w)
 idlc_generate(TARGET unthrottle_envelope_idl FILES ${CMAKE_CURRENT_SOURCE_DIR}/envelope.idl)
 
 add_library(unthrottle_wire STATIC
+  wire/bus_endpoint.cc
+  wire/dds_endpoint.cc
   wire/domain_config.cc
   wire/envelope_cdr.cc
   wire/hop_times.cc

@@ -1,16 +1,15 @@
 #pragma once
 // The untyped writer and reader of envelopes. Publisher<Msg> and Subscriber<Msg> are thin
-// typed layers over these; everything DDS-specific (QoS, partitions, sequence numbers, gap
-// counting, rejection of bad envelopes) happens here. An endpoint of a topic its participant
-// carries in-process (ParticipantOptions::in_process_topics) uses the run's in-process bus
-// instead of DDS (in_process_bus.h says how it keeps the topic's QoS), with the same
-// sequence numbers, gap and rejection counts, hop times and matched counts.
+// typed layers over these. Each endpoint carries its envelopes on one transport, chosen when
+// it is made (endpoint_transport.h): DDS, or the run's in-process bus for a topic its
+// participant carries in-process (ParticipantOptions::in_process_topics; in_process_bus.h says
+// how the bus keeps the topic's QoS). Whichever it is, the endpoint numbers what it writes,
+// counts gaps and rejects bad envelopes (and counts them), and records hop times, the same way.
 //
 // Neither class is thread-safe: one thread uses an endpoint (several endpoints of one
 // Participant may be used from different threads).
 
 #include <dds/dds.h>
-#include <dds/ddsc/dds_statistics.h>
 
 #include <chrono>
 #include <cstdint>
@@ -22,11 +21,14 @@
 #include <vector>
 
 #include "proto/wire/hop_times.h"
-#include "proto/wire/in_process_bus.h"
 #include "proto/wire/participant.h"
 #include "proto/wire/topics.h"
 
 namespace unthrottle::wire {
+
+class WriterTransport;
+class ReaderTransport;
+struct Arrival;
 
 // Cyclone's own counters of one writer, since it was created.
 // In-process: nothing is resent; throttled writes are those that waited for a full reader.
@@ -68,27 +70,15 @@ class RawWriter {
   bool WaitForAcknowledgments(std::chrono::nanoseconds timeout);
   WriterStatistics Statistics() const;
   const TopicSpec& topic() const { return topic_spec_; }
-  bool in_process() const { return in_process_ != nullptr; }
 
  private:
   void WriteEnvelope(uint32_t type, std::string_view payload, std::chrono::nanoseconds encode);
-  void WriteInProcess(uint32_t type, std::string_view payload,
-                      std::chrono::steady_clock::time_point started);
   [[noreturn]] void ThrowTimedOut() const;
-  // Deletes what the constructor created (also after it failed half-way).
-  void Release();
 
-  Participant& participant_;
   TopicSpec topic_spec_;
-  dds_entity_t topic_ = 0;
-  dds_entity_t publisher_ = 0;
-  dds_entity_t writer_ = 0;
-  struct dds_statistics* statistics_ = nullptr;
   uint64_t sequence_ = 0;
   HopCounters& hop_times_;
-  InProcessTopic* in_process_ = nullptr;  // null on DDS
-  uint64_t in_process_id_ = 0;
-  WriterStatistics in_process_statistics_;
+  std::unique_ptr<WriterTransport> transport_;
 };
 
 struct ReceiveStats {
@@ -111,8 +101,8 @@ struct WriterRecord {
   uint64_t gaps = 0;  // or superseded samples, for kLatestState
 };
 
-// An accepted envelope; the payload points into DDS's (or the bus's) buffer and is valid only
-// during the callback that receives it.
+// An envelope; the payload points into its transport's buffer and is valid only during the
+// callback that receives it.
 struct EnvelopeView {
   std::string_view sender;
   uint64_t sequence = 0;
@@ -139,43 +129,33 @@ class RawReader {
             const std::function<bool(const EnvelopeView&)>& parse);
   const ReceiveStats& stats() const { return stats_; }
   // Every writer seen so far, in the order first seen.
-  std::vector<WriterRecord> Writers() const;
+  std::vector<WriterRecord> Writers() const { return writers_; }
   // The DDS reader; 0 for an in-process one.
-  dds_entity_t reader() const { return reader_; }
-  // In-process: a guard condition of the participant, triggered while the reader holds a
-  // sample (what a read condition is to a DDS reader; WaitSet attaches it). 0 on DDS.
-  dds_entity_t guard_condition() const { return guard_; }
-  bool in_process() const { return history_ != nullptr; }
+  dds_entity_t reader() const;
+  // A condition of the participant, triggered exactly while the reader holds samples (valid
+  // or not), on either transport: a DDS read condition or, in-process, a guard condition.
+  // The reader owns it; WaitSet attaches it.
+  dds_entity_t condition() const;
   // Writers currently matched.
   int MatchedWriters() const;
   const TopicSpec& topic() const { return topic_spec_; }
 
  private:
-  void Release();
+  // Every check of one arrived sample, in order: an envelope of this run, whole, not a
+  // duplicate (gaps counted first), of the expected type, parsed by `parse`. Counts what it
+  // rejects; counts the sample and its hop times if accepted.
+  bool Accept(const Arrival& arrival, const std::function<bool(const EnvelopeView&)>& parse);
   // Sequence bookkeeping for one envelope; false if it is a duplicate.
-  bool CheckSequence(dds_instance_handle_t writer, std::string_view sender, uint64_t sequence);
-  // The rest of the checks, for an envelope whose sequence number passed: type, then
-  // `parse`; counts it and its hop times if accepted.
-  bool Deliver(const EnvelopeView& view, std::chrono::nanoseconds transit,
-               const std::function<bool(const EnvelopeView&)>& parse);
-  bool TakeInProcess(std::chrono::steady_clock::time_point deadline,
-                     const std::function<bool(const EnvelopeView&)>& parse);
+  bool CheckSequence(uint64_t writer, std::string_view sender, uint64_t sequence);
 
-  Participant& participant_;
+  const std::string run_id_;
   TopicSpec topic_spec_;
   uint32_t expected_type_;
-  dds_entity_t topic_ = 0;
-  dds_entity_t subscriber_ = 0;
-  dds_entity_t reader_ = 0;
-  dds_entity_t waitset_ = 0;
-  dds_entity_t read_condition_ = 0;
-  std::map<dds_instance_handle_t, size_t> writer_index_;
+  std::map<uint64_t, size_t> writer_index_;  // by the transport's writer id
   std::vector<WriterRecord> writers_;
   ReceiveStats stats_;
-  HopCounters* hop_times_;                // null for an observer, which is not on any role's path
-  InProcessTopic* in_process_ = nullptr;  // null on DDS
-  std::shared_ptr<InProcessHistory> history_;
-  dds_entity_t guard_ = 0;
+  HopCounters* hop_times_;  // null for an observer, which is not on any role's path
+  std::unique_ptr<ReaderTransport> transport_;
 };
 
 }  // namespace unthrottle::wire

@@ -13,36 +13,16 @@ WaitSet::WaitSet(Participant& participant) {
     throw WireError(std::string("cannot create a waitset: ") + dds_strretcode(waitset_));
 }
 
-WaitSet::~WaitSet() {
-  // Detaches every condition, an in-process reader's guard included (the reader keeps it).
-  dds_delete(waitset_);
-  // A condition whose reader is gone went with it; deleting it again fails harmlessly.
-  for (dds_entity_t condition : conditions_) dds_delete(condition);
-}
+// Detaches every condition; each belongs to its reader.
+WaitSet::~WaitSet() { dds_delete(waitset_); }
 
 size_t WaitSet::AttachReader(const RawReader& reader) {
   const size_t index = attached_;
-  if (reader.in_process()) {
-    const dds_return_t attached =
-        dds_waitset_attach(waitset_, reader.guard_condition(), static_cast<dds_attach_t>(index));
-    if (attached < 0)
-      throw WireError(std::string("waitset: cannot attach an in-process reader of ") +
-                      reader.topic().name + ": " + dds_strretcode(attached));
-    ++attached_;
-    return index;
-  }
-  const dds_entity_t condition = dds_create_readcondition(reader.reader(), DDS_ANY_STATE);
-  if (condition < 0)
-    throw WireError(std::string("waitset: cannot watch a reader of ") + reader.topic().name + ": " +
-                    dds_strretcode(condition));
   const dds_return_t attached =
-      dds_waitset_attach(waitset_, condition, static_cast<dds_attach_t>(index));
-  if (attached < 0) {
-    dds_delete(condition);
+      dds_waitset_attach(waitset_, reader.condition(), static_cast<dds_attach_t>(index));
+  if (attached < 0)
     throw WireError(std::string("waitset: cannot attach a reader of ") + reader.topic().name +
                     ": " + dds_strretcode(attached));
-  }
-  conditions_.push_back(condition);
   ++attached_;
   return index;
 }

@@ -21,9 +21,9 @@ class WaitSet {
   WaitSet(const WaitSet&) = delete;
   WaitSet& operator=(const WaitSet&) = delete;
 
-  // Watches a subscriber (anything with raw(), a RawReader), on DDS or in-process (its guard
-  // condition), which must outlive this WaitSet or be detached by destroying it. Returns its
-  // index among those attached: 0, 1, ...
+  // Watches a subscriber (anything with raw(), a RawReader), on DDS or in-process, through
+  // the reader's own condition (RawReader::condition); destroying the reader detaches it.
+  // Returns its index among those attached: 0, 1, ...
   template <class Subscriber>
   size_t Attach(const Subscriber& subscriber) {
     return AttachReader(subscriber.raw());
@@ -37,8 +37,6 @@ class WaitSet {
 
  private:
   dds_entity_t waitset_ = 0;
-  // The read conditions made for DDS readers (an in-process reader's guard is its own).
-  std::vector<dds_entity_t> conditions_;
   size_t attached_ = 0;
 };
 
