@@ -46,7 +46,10 @@ namespace unthrottle::deploy {
 
 struct RunProgress {
   std::string run_id;
-  uint64_t env_steps = 0;    // environment steps collected, over all actors
+  // Environment steps the actors have taken so far, summed over actors (embedded and process
+  // mode read them off the actors' stats, about once a second, and episode ends:
+  // common/actor_step_tally.h); the budget once the final evaluation is in.
+  uint64_t env_steps = 0;
   uint64_t total_steps = 0;  // the run's budget
   double steps_per_s = 0;    // since the run (this launch of it) started
   double elapsed_s = 0;

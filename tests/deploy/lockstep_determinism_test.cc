@@ -97,6 +97,12 @@ TEST(LockstepDeterminism, DriveRunIsBitIdenticalOnOneAndTwoLearnerThreads) {
   EXPECT_FALSE(runs[0].curve_csv.empty());
   EXPECT_EQ(runs[0].curve_csv, runs[1].curve_csv);
   ExpectSameParameters(runs[0].checkpoint, runs[1].checkpoint);
+  // The split Adam steps too: the same moments, bit for bit.
+  const ckpt::Checkpoint &one = runs[0].checkpoint, &two = runs[1].checkpoint;
+  ASSERT_GT(one.actor_optimizer().slots_size(), 0);
+  EXPECT_EQ(one.actor_optimizer().SerializeAsString(), two.actor_optimizer().SerializeAsString());
+  EXPECT_EQ(one.critic_optimizer().SerializeAsString(), two.critic_optimizer().SerializeAsString());
+  EXPECT_EQ(one.alpha_optimizer().SerializeAsString(), two.alpha_optimizer().SerializeAsString());
 }
 
 }  // namespace
