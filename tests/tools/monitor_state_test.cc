@@ -187,6 +187,23 @@ TEST_F(RunStateTest, ProgressRateComesFromTheActorsUntilAReplayReports) {
   EXPECT_DOUBLE_EQ(*state_.Snapshot(start_ + milliseconds(2000)).progress.steps_per_s, 300);
 }
 
+// Without a replay's count, the steps are each actor's largest report (ActorStepTally, as the
+// launcher counts): an episode's end may be newer than the last stats, and a restarted actor
+// that reports fewer steps than its predecessor does not take progress back.
+TEST_F(RunStateTest, StepsWithoutAReplayAreEachActorsLargestReportFromStatsOrEpisodes) {
+  Send("actor/0", milliseconds(0), {{"actor_steps", 300}});
+  Send("actor/1", milliseconds(0), {{"actor_steps", 200}});
+  msg::EpisodeSummary episode;
+  episode.set_actor_id(1);
+  episode.set_total_steps(450);
+  state_.OnEpisode(episode, start_ + milliseconds(500));
+  EXPECT_EQ(state_.Snapshot(start_ + milliseconds(500)).progress.env_steps, 750u);
+
+  state_.OnStats("actor/0", /*sequence=*/1, StatsOf("actor/0", {{"actor_steps", 100}}),
+                 start_ + milliseconds(1000));
+  EXPECT_EQ(state_.Snapshot(start_ + milliseconds(1000)).progress.env_steps, 750u);
+}
+
 TEST_F(RunStateTest, PolicyLagIsOverTheActorsThatAreUp) {
   Send("actor/0", milliseconds(0), {{"policy_lag", 9}});
   Send("actor/1", milliseconds(3000), {{"policy_lag", 1}, {"steps_per_s", 100}});

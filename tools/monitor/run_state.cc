@@ -192,6 +192,7 @@ void RunState::OnStats(const std::string& name, uint64_t sequence, const msg::St
   sender.last_sequence = sequence;
   sender.last_seen = now;
   ++sender.received;
+  actor_steps_.Note(name, stats);
 
   if (IsKind(name, RoleKind::kReplay)) {
     for (const char* counter : kReplayCounters) {
@@ -204,12 +205,13 @@ void RunState::OnStats(const std::string& name, uint64_t sequence, const msg::St
   if (IsKind(name, RoleKind::kReplay))
     replay_steps_rate_.Add(SecondsSinceStart(now), static_cast<double>(EnvSteps()));
   if (IsActorName(name))
-    actor_steps_rate_.Add(SecondsSinceStart(now), static_cast<double>(ActorSteps()));
+    actor_steps_rate_.Add(SecondsSinceStart(now), static_cast<double>(actor_steps_.total()));
 }
 
 void RunState::OnEpisode(const msg::EpisodeSummary& episode, Clock::time_point now) {
   last_message_ = now;
   ++episodes_seen_;
+  actor_steps_.Note(episode);
   recent_returns_.push_back(episode.train_return());
   if (recent_returns_.size() > kRecentReturns) recent_returns_.pop_front();
 }
@@ -269,17 +271,7 @@ uint64_t RunState::EnvSteps() const {
       if (found != replay->second.values.end()) return static_cast<uint64_t>(found->second);
     }
   }
-  return ActorSteps();
-}
-
-uint64_t RunState::ActorSteps() const {
-  uint64_t steps = 0;
-  for (const auto& [name, sender] : senders_) {
-    if (!IsActorName(name)) continue;
-    const auto found = sender.values.find(stats::kActorSteps);
-    if (found != sender.values.end()) steps += static_cast<uint64_t>(found->second);
-  }
-  return steps;
+  return actor_steps_.total();
 }
 
 std::vector<std::string> RunState::ExpectedRoles() const {

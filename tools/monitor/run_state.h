@@ -19,6 +19,7 @@
 #include <string>
 #include <vector>
 
+#include "common/actor_step_tally.h"
 #include "tools/monitor/counter_rate.h"
 #include "tools/monitor/run_discovery.h"
 #include "tools/monitor/run_snapshot.h"
@@ -84,9 +85,8 @@ class RunState {
   void MarkLost(const std::string& name, Sender& sender, std::string reason, Clock::time_point now);
   void Record(LivenessEvent event, Clock::time_point now);
   // The steps collected: the replay's collected_total (inserted_total from a replay that does
-  // not report it), else the actors' summed actor_steps.
+  // not report it), else the actors' steps (ActorStepTally).
   uint64_t EnvSteps() const;
-  uint64_t ActorSteps() const;
   std::vector<std::string> ExpectedRoles() const;
   std::optional<double> RateOf(const std::string& sender, const std::string& value) const;
 
@@ -108,6 +108,7 @@ class RunState {
   // the actors' summed steps for a run whose replay has not reported yet.
   CounterRate replay_steps_rate_;
   CounterRate actor_steps_rate_;
+  ActorStepTally actor_steps_;
   uint64_t monitor_dropped_ = 0;
   int matched_stats_writers_ = 0;
   std::vector<LivenessEvent> events_;                                // not yet taken
