@@ -1,13 +1,14 @@
 #include "deploy/evaluator_service.h"
 
+#include <spdlog/fmt/fmt.h>
 #include <spdlog/spdlog.h>
 
-#include <algorithm>
 #include <chrono>
-#include <functional>
+#include <stdexcept>
 #include <thread>
 
 #include "actors/env.h"
+#include "common/discovery_wait.h"
 #include "common/role_name.h"
 #include "common/seconds.h"
 #include "deploy/curve_file.h"
@@ -16,41 +17,22 @@
 
 namespace unthrottle::deploy {
 namespace {
-
 using Clock = std::chrono::steady_clock;
-
-// A reader that matches after a volatile publish misses it: the launcher's result reader
-// must be there before the first result goes out.
-void WaitForReaders(const wire::Publisher<msg::EvalResult>& publisher, int readers,
-                    const std::atomic<bool>& stop, const std::function<void()>& every_second) {
-  const auto started = Clock::now();
-  auto last_warning = started;
-  auto last_tick = started;
-  while (publisher.MatchedReaders() < readers && !stop) {
-    if (Clock::now() - last_tick > std::chrono::seconds(1)) {
-      every_second();
-      last_tick = Clock::now();
-    }
-    if (Clock::now() - last_warning > std::chrono::seconds(5)) {
-      spdlog::warn("evaluator: still waiting for the readers of eval_results: {} of {}",
-                   publisher.MatchedReaders(), readers);
-      last_warning = Clock::now();
-    }
-    std::this_thread::sleep_for(std::chrono::milliseconds(10));
-  }
-}
-
 }  // namespace
 
 EvaluatorService::EvaluatorService(const RoleContext& context, EvaluatorServiceOptions options)
     : context_(context),
+      reader_timeout_(options.reader_timeout),
       snapshots_(context.participant, wire::kEvalSnapshotsTopic),
       control_(context.participant, wire::kControlTopic),
       results_(context.participant, wire::kEvalResultsTopic),
       stats_(context.participant, wire::kStatsTopic),
       curve_path_(context.run_dir / "curve.csv") {
-  // Fail at start-up, not at the first evaluation, when the environment is unknown.
+  // Fail at start-up, not at the first evaluation, when the environment or the timeout is bad.
   actors::MakeEnv(context.config.env());
+  if (reader_timeout_ <= Clock::duration::zero())
+    throw std::invalid_argument(fmt::format("evaluator: reader_timeout must be positive (got {} s)",
+                                            Seconds(reader_timeout_)));
   if (!options.restore) {
     curve_.emplace(curve_path_);
     return;
@@ -66,14 +48,7 @@ EvaluatorService::EvaluatorService(const RoleContext& context, EvaluatorServiceO
 void EvaluatorService::Run() {
   auto last_stats = Clock::now();
   for (;;) {
-    if (context_.stop) return;
-    while (auto command = control_.Poll()) {
-      const auto kind = command->message.command();
-      if (kind == msg::Control::COMMAND_STOP || kind == msg::Control::COMMAND_CUT) {
-        PublishStats();
-        return;
-      }
-    }
+    if (context_.stop || StopCommanded()) return;
     if (auto snapshot = snapshots_.Take(std::chrono::milliseconds(50))) {
       const auto key = std::make_pair(snapshot->message.env_step(), snapshot->message.final());
       const auto done = evaluated_.find(key);
@@ -95,7 +70,7 @@ void EvaluatorService::Run() {
         curve_->Append(result);
         evaluated_[key] = result;
       }
-      WaitForReaders(results_, kResultReaders, context_.stop, [this] { PublishStats(); });
+      if (!AwaitResultReaders()) return;
       results_.Publish(result);
       if (result.final()) PublishStats();
     }
@@ -104,6 +79,35 @@ void EvaluatorService::Run() {
       last_stats = Clock::now();
     }
   }
+}
+
+bool EvaluatorService::StopCommanded() {
+  while (auto command = control_.Poll()) {
+    const auto kind = command->message.command();
+    if (kind == msg::Control::COMMAND_STOP || kind == msg::Control::COMMAND_CUT) {
+      PublishStats();
+      return true;
+    }
+  }
+  return false;
+}
+
+bool EvaluatorService::AwaitResultReaders() {
+  // Its stats go on each second: the launcher takes an evaluator whose stats stop for hung.
+  const DiscoveryWait::Spec readers{
+      RoleName::Evaluator().str(), "the launcher's and the learner's readers",
+      wire::kEvalResultsTopic.name, reader_timeout_, "are the launcher and the learner running?"};
+  Clock::time_point last_stats = Clock::now();
+  return WaitUntil(readers, [&] {
+    if (results_.MatchedReaders() >= kResultReaders) return WaitStep::kCame;
+    if (context_.stop || StopCommanded()) return WaitStep::kStopped;
+    if (Clock::now() - last_stats > std::chrono::seconds(1)) {
+      PublishStats();
+      last_stats = Clock::now();
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    return WaitStep::kWaiting;
+  });
 }
 
 msg::EvalResult EvaluatorService::Evaluate(const msg::EvalSnapshot& snapshot) {

@@ -7,13 +7,17 @@
 // evaluated before it cuts).
 //
 // Results go to the launcher and the learner (which keeps a snapshot until its result
-// arrives, as its acknowledgment): before publishing, the evaluator waits for both readers.
+// arrives, as its acknowledgment): before publishing, the evaluator waits for both readers
+// (DiscoveryWait: a line in the log every 5 s; past reader_timeout Run throws, naming the
+// evaluator, the readers and `eval_results`), publishing its stats each second meanwhile and
+// returning on stop, STOP or CUT.
 // A snapshot already on the curve (the learner publishes one again when it saw no result) is
 // not evaluated twice: its result is published again from the curve.
 //
 // Restoring (a resumed run, a restarted evaluator), it reads the curve first and appends to
 // it; otherwise the first result starts a fresh curve.
 
+#include <chrono>
 #include <filesystem>
 #include <map>
 #include <optional>
@@ -29,7 +33,12 @@
 namespace unthrottle::deploy {
 
 struct EvaluatorServiceOptions {
+  // A volatile result published before both readers matched is lost to the late one; a minute
+  // is far more than a role of one run takes to start (the actor's and the learner's waits).
+  static constexpr std::chrono::seconds kReaderTimeout{60};
+
   bool restore = false;
+  std::chrono::steady_clock::duration reader_timeout = kReaderTimeout;  // positive
 };
 
 class EvaluatorService {
@@ -37,17 +46,23 @@ class EvaluatorService {
   // Readers of eval_results a result waits for: the launcher and the learner.
   static constexpr int kResultReaders = 2;
 
-  // Throws std::invalid_argument for an unknown environment, std::runtime_error for a curve
-  // that does not parse when restoring.
+  // Throws std::invalid_argument for an unknown environment or a reader_timeout that is not
+  // positive, std::runtime_error for a curve that does not parse when restoring.
   explicit EvaluatorService(const RoleContext& context, EvaluatorServiceOptions options = {});
+  // Throws std::runtime_error when the readers of a result do not match within reader_timeout.
   void Run();
 
  private:
   // EvaluateSnapshot (snapshot_evaluation.h), timed for the stats.
   msg::EvalResult Evaluate(const msg::EvalSnapshot& snapshot);
+  // Whether Control STOP or CUT came (after it, the last stats went out).
+  bool StopCommanded();
+  // Until kResultReaders read eval_results: true; false on stop, STOP or CUT.
+  bool AwaitResultReaders();
   void PublishStats();
 
   const RoleContext& context_;
+  const std::chrono::steady_clock::duration reader_timeout_;
   wire::Subscriber<msg::EvalSnapshot> snapshots_;
   wire::Subscriber<msg::Control> control_;
   wire::Publisher<msg::EvalResult> results_;

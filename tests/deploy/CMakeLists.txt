@@ -43,3 +43,8 @@ gtest_discover_tests(toy_learning_test PROPERTIES TIMEOUT 900 LABELS learning)
 
 # TensorBoard event files and `unthrottle plot`.
 include(${CMAKE_CURRENT_SOURCE_DIR}/tensorboard_tests.cmake)
+
+# The evaluator role over DDS, the test playing the learner and the launcher.
+add_executable(evaluator_service_tests evaluator_service_test.cc)
+target_link_libraries(evaluator_service_tests PRIVATE unthrottle_deploy GTest::gtest_main)
+gtest_discover_tests(evaluator_service_tests PROPERTIES TIMEOUT 120)
