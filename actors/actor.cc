@@ -13,10 +13,12 @@
 
 namespace unthrottle::actors {
 
-Actor::Actor(const config::RunConfig& config, uint32_t actor_id, Clock::time_point now)
+Actor::Actor(const config::RunConfig& config, uint32_t actor_id, Clock::time_point now,
+             FlushClock flush_clock)
     : config_(config),
       actor_id_(actor_id),
       name_(RoleName::Actor(actor_id).str()),
+      flush_clock_(flush_clock),
       collector_(config, actor_id),
       core_(config, actor_id, collector_.spec().obs_dim, collector_.spec().act_dim),
       started_(now),
@@ -201,7 +203,8 @@ Actor::Out Actor::Step(Clock::time_point now) {
   const ActorCore::StepPlan plan = core_.PlanStep(collector_.steps(), collector_.num_envs());
   const uint64_t steps_before = collector_.steps();
   collector_.Step(*policy_, plan.count, plan.uniform, pending_, ended_);
-  const bool due = core_.FlushDue(steps_before, pending_.count(), now);
+  const bool due = core_.FlushDue(steps_before, pending_.count(),
+                                  flush_clock_ == FlushClock::kOn ? now : started_);
   if (!ended_.empty()) {
     Flush(out);
     out.episodes = ended_;
@@ -279,7 +282,8 @@ std::optional<std::string> Actor::ReplayLost(Clock::time_point now,
       name_, Seconds(*silence), collector_.steps(), core_.sent());
 }
 
-msg::Stats Actor::TakeStats(Clock::time_point now) {
+msg::Stats Actor::TakeStats(Clock::time_point now, const wire::ReceiveStats& credit_received,
+                            const wire::ReceiveStats& weights_received) {
   const double interval = Seconds(now - last_stats_);
   const uint64_t steps = collector_.steps();
   msg::Stats stats;
@@ -313,6 +317,8 @@ msg::Stats Actor::TakeStats(Clock::time_point now) {
   values["started_over"] = static_cast<double>(core_.started_over());
   values["resend_log_bytes"] = static_cast<double>(core_.log().bytes());
   values["weights_rejected"] = static_cast<double>(weights_rejected_);
+  values[stats::kCreditGaps] = static_cast<double>(credit_received.gaps);
+  values["weights_superseded"] = static_cast<double>(weights_received.superseded);
   last_stats_ = now;
   steps_at_last_stats_ = steps;
   return stats;

@@ -28,6 +28,7 @@
 #include "actors/policy/eigen_policy.h"
 #include "actors/wait_tally.h"
 #include "common/interval_tally.h"
+#include "proto/wire/raw_endpoint.h"
 #include "unthrottle/config.pb.h"
 #include "unthrottle/messages.pb.h"
 
@@ -44,11 +45,18 @@ class Actor {
     std::vector<msg::EpisodeSummary> episodes;      // on `episodes`
   };
 
+  // Whether a batch also goes out once its oldest unreported step waited actor.flush_ms
+  // (kOn: the role's rule 7, actor_service.h), or only when it holds actor.flush_transitions,
+  // an episode ended or a wait begins (kOff: serial mode, whose batches are then the same in
+  // every run; the clock stands still, so actor.flush_ms = 0 still sends every step).
+  enum class FlushClock { kOn, kOff };
+
   // actor.envs_per_actor environments of a validated `config` for actor `actor_id`, started
   // at `now` (the stats count from it). Throws std::invalid_argument on an actor id outside
   // actor.num_actors, on environments that do not fit config.env, and on a learning_starts
   // below what the blame windows may hold back (HeldBackProblem).
-  Actor(const config::RunConfig& config, uint32_t actor_id, Clock::time_point now);
+  Actor(const config::RunConfig& config, uint32_t actor_id, Clock::time_point now,
+        FlushClock flush_clock = FlushClock::kOn);
 
   // Restoring: `saved` (read from `from`, named in the log) is applied at the first credit
   // when it is of this run's actor and fits what the replay holds (actor_service.h "Resume
@@ -102,9 +110,11 @@ class Actor {
   std::optional<std::string> ReplayLost(Clock::time_point now, Clock::duration lost_after) const;
   // Logs the tally of resends once per IntervalTally::kInterval.
   void LogResendsIfDue(Clock::time_point now) { resend_tally_.LogIfDue(now); }
-  // Stats{role "actor/<id>"} at `now` (the keys of actor_service.h's stats); the rate counts
-  // from the previous call or the start.
-  msg::Stats TakeStats(Clock::time_point now);
+  // Stats{role "actor/<id>"} at `now` (the keys of actor_service.h's stats), with
+  // `credit_received` and `weights_received` the receive counters of the role's subscribers of
+  // those topics (zero without the wire); the rate counts from the previous call or the start.
+  msg::Stats TakeStats(Clock::time_point now, const wire::ReceiveStats& credit_received,
+                       const wire::ReceiveStats& weights_received);
 
   uint32_t actor_id() const { return actor_id_; }
   const std::string& name() const { return name_; }
@@ -136,6 +146,7 @@ class Actor {
   const config::RunConfig config_;
   const uint32_t actor_id_;
   const std::string name_;  // "actor/<id>"
+  const FlushClock flush_clock_;
 
   Collector collector_;
   ActorCore core_;  // after collector_: it takes the environment's spaces

@@ -11,7 +11,6 @@
 #include "actors/actor_state_store.h"
 #include "common/discovery_wait.h"
 #include "common/seconds.h"
-#include "proto/unthrottle/stats_keys.h"
 #include "proto/wire/topics.h"
 
 namespace unthrottle::actors {
@@ -202,11 +201,7 @@ void ActorService::Finish() {
 }
 
 void ActorService::PublishStats(Clock::time_point now) {
-  msg::Stats stats = actor_.TakeStats(now);
-  auto& values = *stats.mutable_values();
-  values[stats::kCreditGaps] = static_cast<double>(credit_.stats().gaps);
-  values["weights_superseded"] = static_cast<double>(weights_.stats().superseded);
-  stats_.Publish(stats);
+  stats_.Publish(actor_.TakeStats(now, credit_.stats(), weights_.stats()));
   last_stats_ = now;
 }
 

@@ -14,6 +14,7 @@
 #include "learner/checkpoint_file.h"
 #include "learner/run_backend.h"
 #include "proto/unthrottle/stats_keys.h"
+#include "proto/wire/raw_endpoint.h"
 
 namespace unthrottle::deploy {
 namespace {
@@ -32,10 +33,8 @@ const config::RunConfig& RequireSerial(const config::RunConfig& config) {
 SerialRun::SerialRun(const config::RunConfig& config, std::filesystem::path run_dir)
     : config_(RequireSerial(config)),
       run_dir_(std::move(run_dir)),
-      flush_transitions_(static_cast<uint32_t>(config.actor().flush_transitions())),
       started_(Clock::now()),
-      collector_(config, kActor),
-      actor_(config, kActor, collector_.spec().obs_dim, collector_.spec().act_dim),
+      actor_(config, kActor, started_, actors::Actor::FlushClock::kOff),
       replay_(config),
       learner_(config, /*repeat_requests=*/false),
       trainer_(learner::MakeRunBackend(config), config.sac().batch_size()),
@@ -45,8 +44,7 @@ SerialRun::SerialRun(const config::RunConfig& config, std::filesystem::path run_
       tensorboard_(config, run_dir_),
       last_stats_(started_),
       last_report_(started_) {
-  if (std::optional<std::string> problem = actors::HeldBackProblem(config, collector_.spec()))
-    throw std::invalid_argument(*problem);
+  learner_stats_.Start(started_);
   // LibTorch's OpenBLAS started its idle pool when it loaded: one thread means none of it.
   learner::SetBlasThreads(1);
   learner::StopBlasThreads();
@@ -58,33 +56,34 @@ RunOutcome SerialRun::Run(const std::function<void(const RunProgress&)>& on_prog
                           const std::atomic<bool>* interrupt) {
   on_progress_ = on_progress;
   spdlog::info("serial: {} steps of '{}', {} updates, one thread", config_.total_steps(),
-               collector_.spec().name, learner_.total_updates());
+               actor_.collector().spec().name, learner_.total_updates());
   // The learner's start: weights version 0 (the actor's first policy), its evaluations (step
   // 0, and those up to learning_starts), the first requests; then the replay's first credit.
   learner_.Start(Clock::now());
-  policy_.emplace(trainer_.Weights(learner_.done()));
+  SendWeights();
   for (uint64_t step : learner_.InitialEvaluations()) Evaluate(step, /*final=*/false);
   for (const msg::SampleRequest& request : learner_.OpenWindow(Clock::now())) Request(request);
-  actor_.AcceptCredit(replay_.CreditFor(kActor), Clock::now());
+  SendCredit();
 
   bool collecting = true;
   while (collecting) {
     if (interrupt && interrupt->load()) break;
     RecordStats(/*force=*/false);
     Report(/*force=*/false);
-    switch (actor_.Decide(collector_.steps(), policy_->version(), /*host_stop=*/false,
-                          /*save_on_stop=*/false)) {
+    switch (actor_.Decide(/*host_stop=*/false, /*save_on_stop=*/false)) {
       case actors::ActorCore::Next::kStep:
-        Step();
+        Store(actor_.Step(Clock::now()));
         break;
       case actors::ActorCore::Next::kWaitForCredit:
+        Store(actor_.BeginWait(actors::WaitTally::Wait::kCredit, Clock::now()));
+        if (!Advance()) throw std::logic_error(Stalled());
+        break;
       case actors::ActorCore::Next::kWaitForWeights:
-        Flush();
+        Store(actor_.BeginWait(actors::WaitTally::Wait::kWeights, Clock::now()));
         if (!Advance()) throw std::logic_error(Stalled());
         break;
       case actors::ActorCore::Next::kFinish:
-        collector_.ReleaseHeld(pending_);
-        Flush();
+        Store(actor_.Finish(Clock::now()));
         collecting = false;
         break;
       case actors::ActorCore::Next::kStop:
@@ -100,7 +99,7 @@ RunOutcome SerialRun::Run(const std::function<void(const RunProgress&)>& on_prog
     Evaluate(static_cast<uint64_t>(config_.total_steps()), /*final=*/true);
     outcome_.completed = true;
   } else {
-    spdlog::info("serial: interrupted after {} steps and {} updates", collector_.steps(),
+    spdlog::info("serial: interrupted after {} steps and {} updates", actor_.steps(),
                  learner_.done());
   }
   checkpoints_.Write(trainer_.backend(), learner_, config_);
@@ -108,32 +107,35 @@ RunOutcome SerialRun::Run(const std::function<void(const RunProgress&)>& on_prog
   Report(/*force=*/true);
   outcome_.wall_s = Seconds(Clock::now() - started_);
   spdlog::info("serial: {} after {} steps, {} updates in {:.1f} s",
-               outcome_.completed ? "done" : "stopped", collector_.steps(), learner_.done(),
+               outcome_.completed ? "done" : "stopped", actor_.steps(), learner_.done(),
                outcome_.wall_s);
   return std::move(outcome_);
 }
 
-void SerialRun::Step() {
-  const actors::ActorCore::StepPlan plan =
-      actor_.PlanStep(collector_.steps(), collector_.num_envs());
-  collector_.Step(*policy_, plan.count, plan.uniform, pending_, ended_);
-  if (!ended_.empty()) {
-    Flush();
-    for (const msg::EpisodeSummary& summary : ended_) tensorboard_.Record(summary);
-    episodes_ += ended_.size();
-  } else if (pending_.count() >= flush_transitions_) {
-    Flush();
+void SerialRun::Store(const actors::Actor::Out& out) {
+  if (!out.resent.empty())
+    throw std::logic_error("serial: the actor sent " + std::to_string(out.resent.size()) +
+                           " batches again after step " + std::to_string(actor_.steps()) +
+                           ", but nothing here loses one");
+  for (const msg::TransitionBatch& batch : out.transitions) {
+    const replay::AdmitResult admitted = replay_.Admit(batch);
+    if (admitted.admission != replay::Admission::kInserted)
+      throw std::logic_error("serial: the replay refused the actor's batch after step " +
+                             std::to_string(actor_.steps()) + ": " + admitted.reason);
   }
+  for (const msg::EpisodeSummary& summary : out.episodes) tensorboard_.Record(summary);
 }
 
-void SerialRun::Flush() {
-  std::optional<msg::TransitionBatch> batch = actor_.Seal(std::move(pending_), collector_.steps());
-  pending_.Clear();
-  if (!batch) return;
-  const replay::AdmitResult admitted = replay_.Admit(*batch);
-  if (admitted.admission != replay::Admission::kInserted)
-    throw std::logic_error("serial: the replay refused the actor's batch after step " +
-                           std::to_string(collector_.steps()) + ": " + admitted.reason);
+void SerialRun::SendCredit() { Store(actor_.OnCredit(replay_.CreditFor(kActor), Clock::now())); }
+
+void SerialRun::SendWeights() {
+  const msg::PolicyWeights& weights = trainer_.Weights(learner_.done());
+  const uint64_t rejected = actor_.weights_rejected();
+  actor_.OnWeights(weights, RoleName::Learner().str());
+  if (actor_.weights_rejected() != rejected)
+    throw std::logic_error("serial: the actor rejected the learner's weights of version " +
+                           std::to_string(weights.version()));
+  learner_stats_.WeightsPublished(weights.version());
 }
 
 bool SerialRun::Advance() {
@@ -147,7 +149,7 @@ bool SerialRun::Advance() {
     served_.Clear();
     while (std::optional<msg::SampleBatch> batch = learner_.TakeNext()) Apply(*batch);
   }
-  actor_.AcceptCredit(replay_.CreditFor(kActor), Clock::now());
+  SendCredit();
   return served;
 }
 
@@ -158,7 +160,7 @@ void SerialRun::Apply(const msg::SampleBatch& batch) {
   if (after.request) Request(*after.request);
   for (uint64_t step : after.evaluations) Evaluate(step, /*final=*/false);
   if (after.checkpoint) checkpoints_.Write(trainer_.backend(), learner_, config_);
-  if (after.weights) policy_->Load(trainer_.Weights(learner_.done()));
+  if (after.weights) SendWeights();
 }
 
 void SerialRun::Request(const msg::SampleRequest& request) {
@@ -179,15 +181,11 @@ void SerialRun::Evaluate(uint64_t env_step, bool final) {
 void SerialRun::RecordStats(bool force) {
   const Clock::time_point now = Clock::now();
   if (!force && now - last_stats_ < kStatsInterval) return;
-  const double interval = Seconds(now - last_stats_);
-  const double wall = Seconds(now - started_);
-  auto rate = [interval](uint64_t now_count, uint64_t then_count) {
-    return interval > 0 ? static_cast<double>(now_count - then_count) / interval : 0.0;
-  };
   std::vector<msg::Stats> all(3);
 
   msg::Stats& replay = all[0];
   replay.set_role(RoleName::Replay().str());
+  replay.set_wall_time_s(Seconds(now - started_));
   const replay::RateLimiter& limiter = replay_.limiter();
   auto& r = *replay.mutable_values();
   r[stats::kSize] = static_cast<double>(replay_.table().size());
@@ -201,30 +199,13 @@ void SerialRun::RecordStats(bool force) {
   r["accepted_batches"] = static_cast<double>(replay_.counters().accepted_batches);
   r[stats::kRejectedBatches] = static_cast<double>(replay_.counters().rejected_batches);
 
-  msg::Stats& learner = all[1];
-  learner.set_role(RoleName::Learner().str());
-  trainer_.AddStats(learner_, checkpoints_, policy_ ? policy_->version() : 0, interval, learner);
-
-  msg::Stats& actor = all[2];
-  actor.set_role(RoleName::Actor(kActor).str());
-  auto& a = *actor.mutable_values();
-  a[stats::kStepsPerS] = rate(collector_.steps(), steps_at_last_stats_);
-  a[stats::kActorSteps] = static_cast<double>(collector_.steps());
-  a["sent"] = static_cast<double>(actor_.sent());
-  a["reported"] = static_cast<double>(actor_.reported());
-  a["held_back"] = static_cast<double>(collector_.held());
-  a[stats::kEpisodes] = static_cast<double>(episodes_);
-  if (policy_) {
-    a[stats::kPolicyVersion] = static_cast<double>(policy_->version());
-    if (std::optional<int64_t> lag = actor_.PolicyLag(policy_->version()))
-      a[stats::kPolicyLag] = static_cast<double>(*lag);
-  }
-  a[stats::kFinished] = outcome_.completed ? 1.0 : 0.0;
+  // The learner and the actor as their roles make them, without the wire: no receive counts.
+  all[1] = learner_stats_.Take(now, trainer_, learner_, checkpoints_, /*batches=*/{});
+  all[2] = actor_.TakeStats(now, /*credit_received=*/{}, /*weights_received=*/{});
 
   google::protobuf::util::JsonPrintOptions json;
   json.preserve_proto_field_names = true;
   for (msg::Stats& stats : all) {
-    stats.set_wall_time_s(wall);
     std::string body;
     google::protobuf::util::MessageToJsonString(stats, &body, json);
     stats_log_ << "{\"sender\":" << JsonQuoted(stats.role()) << ",\"stats\":" << body << "}\n";
@@ -234,7 +215,6 @@ void SerialRun::RecordStats(bool force) {
   stats_log_.flush();
   tensorboard_.Flush();
   last_stats_ = now;
-  steps_at_last_stats_ = collector_.steps();
 }
 
 void SerialRun::Report(bool force) {
@@ -244,7 +224,7 @@ void SerialRun::Report(bool force) {
   last_report_ = now;
   RunProgress progress;
   progress.run_id = config_.run_id();
-  progress.env_steps = collector_.steps();
+  progress.env_steps = actor_.steps();
   progress.total_steps = static_cast<uint64_t>(config_.total_steps());
   progress.elapsed_s = Seconds(now - started_);
   progress.steps_per_s = progress.elapsed_s > 0 ? progress.env_steps / progress.elapsed_s : 0;
@@ -253,10 +233,10 @@ void SerialRun::Report(bool force) {
 }
 
 std::string SerialRun::Stalled() const {
-  const std::optional<msg::Credit>& credit = actor_.credit();
-  return "serial: stalled after " + std::to_string(collector_.steps()) + " steps (credit " +
+  const std::optional<msg::Credit>& credit = actor_.core().credit();
+  return "serial: stalled after " + std::to_string(actor_.steps()) + " steps (credit " +
          std::to_string(credit ? credit->max_actor_steps() : 0) + ", policy version " +
-         std::to_string(policy_ ? policy_->version() : 0) + ") and " +
+         std::to_string(actor_.has_policy() ? actor_.policy_version() : 0) + ") and " +
          std::to_string(learner_.done()) +
          " updates (replay: " + std::to_string(replay_.limiter().collected_total()) +
          " steps collected, " + std::to_string(replay_.table().size()) + " rows, " +

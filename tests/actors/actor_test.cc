@@ -110,6 +110,24 @@ TEST_F(ActorTest, StepsWithinItsCreditInBatchesThatContinueTheStream) {
   EXPECT_TRUE(actor.BeginWait(WaitTally::Wait::kCredit, start_).transitions.empty());
 }
 
+// The role sends a batch whose oldest step waited actor.flush_ms; serial mode's actor
+// (FlushClock::kOff) waits for the count, an episode's end or a wait.
+TEST_F(ActorTest, TheFlushClockSendsAStaleBatchOnlyWhenItIsOn) {
+  config::RunConfig stale = config_;
+  stale.mutable_actor()->set_flush_ms(10);
+  stale.mutable_actor()->set_flush_transitions(8);
+  for (const Actor::FlushClock clock : {Actor::FlushClock::kOn, Actor::FlushClock::kOff}) {
+    const bool on = clock == Actor::FlushClock::kOn;
+    Actor actor(stale, /*actor_id=*/0, start_, clock);
+    actor.OnWeights(Weights(), "learner");
+    actor.OnCredit(Credit(9, 0, 0, 0), start_);
+    EXPECT_TRUE(actor.Step(start_).transitions.empty()) << "2 transitions, 0 s old";
+    const Actor::Out later = actor.Step(start_ + seconds(1));
+    ASSERT_EQ(later.transitions.size(), on ? 1u : 0u) << "4 transitions, 1 s old; on: " << on;
+    if (on) EXPECT_EQ(later.transitions[0].count(), 4u);
+  }
+}
+
 TEST_F(ActorTest, AnEpisodesEndSendsTheBatchThenItsSummary) {
   config::RunConfig short_episodes = config_;
   short_episodes.mutable_env()->set_max_episode_steps(3);
@@ -257,7 +275,7 @@ TEST_F(ActorTest, WhileWaitingWhatTheReplayLacksGoesOutAgainAfterTheResendTime) 
   EXPECT_EQ(out.transitions[0].actor_steps(), 20u);
   EXPECT_EQ(actor.resends(), 1u);
   EXPECT_EQ(actor.core().resent(), 12u);
-  const msg::Stats stats = actor.TakeStats(start_ + seconds(6));
+  const msg::Stats stats = actor.TakeStats(start_ + seconds(6), {}, {});
   EXPECT_EQ(stats.values().at("resends"), 1.0);
   EXPECT_EQ(stats.values().at("resent"), 12.0);
 }
@@ -333,7 +351,7 @@ TEST_F(ActorTest, AFinishedActorSendsEverythingAndStepsOnWhenCreditComesBack) {
   ASSERT_EQ(out.transitions.size(), 1u);
   EXPECT_EQ(out.transitions[0].actor_steps(), 6u);
   EXPECT_TRUE(actor.finished());
-  EXPECT_EQ(actor.TakeStats(start_).values().at(stats::kFinished), 1.0);
+  EXPECT_EQ(actor.TakeStats(start_, {}, {}).values().at(stats::kFinished), 1.0);
   // A lost actor's credit handed over.
   msg::Credit more = Credit(8, 60, 6, 6);
   more.set_budget_exhausted(true);

@@ -1,17 +1,24 @@
 // Serial mode (deploy/serial_host.h) is the single loop that lockstep promises to equal: the
 // same config gives, serial and embedded (over DDS, every role a thread), bit-identical
-// curve.csv, replay contents and final learner parameters, for each toy arm, Pendulum and a
-// short drive run; a serial run is one thread; settings that are not lockstep are refused.
+// curve.csv, replay contents and final learner parameters, and the learner's and the actor's
+// stats under the same keys, for each toy arm, Pendulum and a short drive run; a serial run
+// is one thread; settings that are not lockstep are refused.
 
+#include <google/protobuf/struct.pb.h>
+#include <google/protobuf/util/json_util.h>
 #include <gtest/gtest.h>
 #include <unistd.h>
 
 #include <chrono>
 #include <cstring>
+#include <map>
 #include <optional>
+#include <set>
+#include <sstream>
 #include <thread>
 
 #include "common/child_process.h"
+#include "common/role_name.h"
 #include "common/run_config.h"
 #include "common/run_participant.h"
 #include "common/this_binary.h"
@@ -120,6 +127,26 @@ void ExpectSameReplay(const replay::ReplayCore& a, const replay::ReplayCore& b) 
   EXPECT_EQ(la.actor_credit(0), lb.actor_credit(0));
 }
 
+// The keys of each sender's stats in <run_dir>/stats.jsonl, over the whole run: which keys one
+// message carries depends on the interval (the learner's diagnostics need an update in it),
+// which ones a run carries does not.
+std::map<std::string, std::set<std::string>> StatsKeys(const fs::path& run_dir) {
+  std::map<std::string, std::set<std::string>> keys;
+  std::istringstream lines(ReadFile(run_dir / "stats.jsonl"));
+  for (std::string line; std::getline(lines, line);) {
+    google::protobuf::Struct object;
+    if (!google::protobuf::util::JsonStringToMessage(line, &object).ok()) {
+      ADD_FAILURE() << "not a stats line: " << line;
+      continue;
+    }
+    const auto& fields = object.fields();
+    std::set<std::string>& sender = keys[fields.at("sender").string_value()];
+    const auto& values = fields.at("stats").struct_value().fields().at("values");
+    for (const auto& [key, value] : values.struct_value().fields()) sender.insert(key);
+  }
+  return keys;
+}
+
 struct Case {
   std::string name;
   config::RunConfig config;
@@ -198,6 +225,13 @@ TEST_P(SerialMatchesEmbedded, CurveReplayAndParametersAreBitIdentical) {
             static_cast<uint64_t>(c.config.total_steps()));
   EXPECT_EQ(embedded_replay->limiter().served(), serial.finished.checkpoint.updates());
   ExpectSameReplay(serial.run->replay(), *embedded_replay);
+  // The monitor decodes stats per role: serial's learner and actor carry the roles' keys.
+  std::map<std::string, std::set<std::string>> serial_keys = StatsKeys(dir.path() / "serial");
+  std::map<std::string, std::set<std::string>> embedded_keys = StatsKeys(dir.path() / "embedded");
+  for (const std::string& role : {RoleName::Learner().str(), RoleName::Actor(0).str()}) {
+    EXPECT_FALSE(serial_keys[role].empty()) << "no stats of " << role << " in the serial run";
+    EXPECT_EQ(serial_keys[role], embedded_keys[role]) << role;
+  }
 }
 
 INSTANTIATE_TEST_SUITE_P(Lockstep, SerialMatchesEmbedded, ::testing::ValuesIn(Cases()),
