@@ -147,9 +147,9 @@ Measured RunScenario(const Scenario& scenario, const config::SacConfig& sac, int
 // Per topic on a lockstep step's path, what each message costs (microseconds): serialising,
 // the write call, from the write to the reader's take (wake-up and waiting included), parsing;
 // and per step, how many there were and their total.
-void PrintHops(const std::map<std::string, wire::HopTimes>& hops, int64_t steps,
-               const std::string& transport) {
-  std::cout << "\nlockstep per hop (baseline arm, " << transport
+void PrintHops(const std::map<std::string, wire::HopTimes>& hops, const std::string& arm,
+               int64_t steps, const std::string& transport) {
+  std::cout << "\nlockstep per hop (" << arm << " arm, " << transport
             << " transport; us per message, from wire/hop_times.h)\n"
             << std::left << std::setw(17) << "topic" << std::right << std::setw(11) << "msgs/step"
             << std::setw(9) << "encode" << std::setw(8) << "write" << std::setw(14) << "write->take"
@@ -190,6 +190,16 @@ int main(int argc, char** argv) {
   app.add_option("--transport", transport, "embedded mode's pipeline: in_process | dds")
       ->check(CLI::IsMember({"in_process", "dds"}))
       ->capture_default_str();
+  // Fewer runs for repeated A/B measurements and profiles of the lockstep pipeline.
+  std::vector<std::string> arms = {"baseline", "gated", "ungated"};
+  bool serial_runs = true;
+  bool free_running = true;
+  app.add_option("--arms", arms, "the arms to run lockstep (baseline gated ungated)")
+      ->check(CLI::IsMember({"baseline", "gated", "ungated"}))
+      ->capture_default_str();
+  app.add_option("--serial", serial_runs, "run each arm in serial mode too")->capture_default_str();
+  app.add_option("--free-running", free_running, "run the free-running scenarios")
+      ->capture_default_str();
   CLI11_PARSE(app, argc, argv);
 
   std::cout << learner::FormatBlasInfo(learner::DescribeBlas()) << "\n\n";
@@ -207,14 +217,20 @@ int main(int argc, char** argv) {
   const Scenario serial{"serial", 1, 1, 0, "serial"};
   const Scenario lockstep{"lockstep", 1, 1, 0};
   std::map<std::string, wire::HopTimes> baseline_hops;
-  for (const std::string arm : {"baseline", "gated", "ungated"}) {
+  std::string hops_arm;
+  for (const std::string& arm : arms) {
     config::SacConfig sac;
     sac.set_backend(backend);
     study::ApplyArm(arm, sac);
     const double bare = BareUpdatesPerSecond(sac, 2000);
-    const Measured one_loop = RunScenario(serial, sac, steps, transport);
+    // Without the serial run its columns compare with the bare update instead.
+    const Measured one_loop =
+        serial_runs ? RunScenario(serial, sac, steps, transport) : Measured{bare, 0, 1, 1, {}};
     const Measured embedded = RunScenario(lockstep, sac, steps, transport);
-    if (arm == "baseline") baseline_hops = embedded.hops;
+    if (hops_arm.empty()) {
+      hops_arm = arm;
+      baseline_hops = embedded.hops;
+    }
     // What the distributed run costs per step beyond the serial one: the pipeline, in wall
     // time and in CPU time (which a busy machine disturbs less).
     const double pipeline_us = 1e6 / embedded.steps_per_s - 1e6 / one_loop.steps_per_s;
@@ -226,7 +242,11 @@ int main(int argc, char** argv) {
               << embedded.cpu_us_per_step - one_loop.cpu_us_per_step << "\n";
   }
 
-  PrintHops(baseline_hops, steps, transport);
+  if (!serial_runs)
+    std::cout << "(--serial false: the serial columns are the bare update's, the cpu ones the "
+                 "lockstep run's whole CPU time per step)\n";
+  PrintHops(baseline_hops, hops_arm, steps, transport);
+  if (!free_running) return 0;
 
   config::SacConfig sac;
   sac.set_backend(backend);
