@@ -64,17 +64,25 @@ struct Scenario {
   std::string mode = "embedded";
 };
 
-// User and system time of this process, every thread (and every role of an embedded run) in.
-double ProcessCpuSeconds() {
+// What this process used, every thread (and every role of an embedded run) in: user and
+// system time, and the times a thread went to sleep waiting (voluntary context switches: each
+// is a wake-up later, the pipeline's hand-offs among them). Unlike wall time, neither grows
+// much when other jobs load the machine.
+struct ProcessUsage {
+  double cpu_s = 0;
+  uint64_t waits = 0;
+};
+ProcessUsage ProcessUse() {
   rusage usage{};
   getrusage(RUSAGE_SELF, &usage);
   const auto seconds = [](const timeval& time) { return time.tv_sec + 1e-6 * time.tv_usec; };
-  return seconds(usage.ru_utime) + seconds(usage.ru_stime);
+  return {seconds(usage.ru_utime) + seconds(usage.ru_stime), static_cast<uint64_t>(usage.ru_nvcsw)};
 }
 
 struct Measured {
   double steps_per_s = 0;
   double cpu_us_per_step = 0;  // CPU time of the whole run (all its threads) per step
+  double waits_per_step = 0;   // voluntary context switches of all its threads per step
   double learner_busy = 0;     // share of the learner's time spent not waiting for batches
   double ratio = 0;            // updates per step, measured by the replay
   std::map<std::string, wire::HopTimes> hops;  // per topic, over the run (not serial mode)
@@ -114,13 +122,15 @@ Measured RunScenario(const Scenario& scenario, const config::SacConfig& sac, int
   deploy::LaunchOptions options;
   options.config = config;
   wire::ResetHopTimes();
-  const double cpu_before = ProcessCpuSeconds();
+  const ProcessUsage before = ProcessUse();
   const auto outcome = deploy::LaunchRun(options);
 
   Measured measured;
   measured.hops = wire::ReadHopTimes();
   measured.steps_per_s = steps / outcome.wall_s;
-  measured.cpu_us_per_step = 1e6 * (ProcessCpuSeconds() - cpu_before) / steps;
+  const ProcessUsage after = ProcessUse();
+  measured.cpu_us_per_step = 1e6 * (after.cpu_s - before.cpu_s) / steps;
+  measured.waits_per_step = static_cast<double>(after.waits - before.waits) / steps;
   double wait_sum = 0;
   int wait_count = 0;
   while (published) {
@@ -212,7 +222,7 @@ int main(int argc, char** argv) {
             << "bare updates/s" << std::setw(16) << "serial steps/s" << std::setw(18)
             << "lockstep steps/s" << std::setw(16) << "serial vs bare" << std::setw(18)
             << "pipe wall us/step" << std::setw(20) << "serial cpu us/step" << std::setw(17)
-            << "pipe cpu us/step"
+            << "pipe cpu us/step" << std::setw(12) << "waits/step"
             << "\n";
   const Scenario serial{"serial", 1, 1, 0, "serial"};
   const Scenario lockstep{"lockstep", 1, 1, 0};
@@ -239,7 +249,8 @@ int main(int argc, char** argv) {
               << std::setw(18) << embedded.steps_per_s << std::setw(15) << std::setprecision(2)
               << one_loop.steps_per_s / bare << "x" << std::setw(18) << std::setprecision(0)
               << pipeline_us << std::setw(20) << one_loop.cpu_us_per_step << std::setw(17)
-              << embedded.cpu_us_per_step - one_loop.cpu_us_per_step << "\n";
+              << embedded.cpu_us_per_step - one_loop.cpu_us_per_step << std::setw(12)
+              << std::setprecision(2) << embedded.waits_per_step << "\n";
   }
 
   if (!serial_runs)
@@ -271,6 +282,7 @@ int main(int argc, char** argv) {
   std::cout << "\n(" << steps << " steps per run, learning_starts 1000, one update per step in "
             << "lockstep; 'serial vs bare' = serial steps/s over the bare updates/s; 'pipe wall' "
             << "= 1/lockstep - 1/serial per step and 'pipe cpu' the same in CPU time of all "
-            << "threads: what the distributed pipeline adds)\n";
+            << "threads: what the distributed pipeline adds; 'waits/step' = the lockstep "
+            << "run's voluntary context switches per step, all threads)\n";
   return 0;
 }
