@@ -67,12 +67,11 @@ class BusWriter final : public WriterTransport {
 class BusReader final : public ReaderTransport {
  public:
   BusReader(Participant& participant, const TopicSpec& topic, ReaderKind kind, InProcessTopic& bus)
-      : run_id_(participant.run_id()), bus_(bus) {
-    guard_ = dds_create_guardcondition(participant.handle());
-    if (guard_ < 0)
-      throw WireError(std::string("topic ") + topic.name +
-                      ": cannot create a guard condition: " + dds_strretcode(guard_));
-    history_ = std::make_shared<InProcessHistory>(topic, kind, guard_);
+      : run_id_(participant.run_id()),
+        topic_name_(topic.name),
+        participant_(participant.handle()),
+        bus_(bus),
+        history_(std::make_shared<InProcessHistory>(topic, kind)) {
     bus_.AddReader(history_, /*late_joiner=*/kind == ReaderKind::kMember &&
                                  topic.kind == TopicKind::kLatestState);
   }
@@ -80,7 +79,7 @@ class BusReader final : public ReaderTransport {
   ~BusReader() override {
     bus_.RemoveReader(history_.get());
     history_->Close();  // a writer still routing to it goes on
-    dds_delete(guard_);
+    if (guard_ > 0) dds_delete(guard_);
   }
 
   bool Take(std::chrono::steady_clock::time_point deadline,
@@ -103,14 +102,26 @@ class BusReader final : public ReaderTransport {
 
   int MatchedWriters() const override { return bus_.writers(); }
   // Triggered by the history while it holds a sample, as a read condition is by a reader.
-  dds_entity_t condition() const override { return guard_; }
+  // Made on first use: a reader nobody waits on through a WaitSet makes no DDS call per sample.
+  dds_entity_t condition() const override {
+    if (guard_ > 0) return guard_;
+    const dds_entity_t guard = dds_create_guardcondition(participant_);
+    if (guard < 0)
+      throw WireError(std::string("topic ") + topic_name_ +
+                      ": cannot create a guard condition: " + dds_strretcode(guard));
+    guard_ = guard;
+    history_->AttachGuard(guard_);
+    return guard_;
+  }
   dds_entity_t dds_reader() const override { return 0; }
 
  private:
   const std::string run_id_;
+  const std::string topic_name_;
+  const dds_entity_t participant_;
   InProcessTopic& bus_;
-  dds_entity_t guard_ = 0;
-  std::shared_ptr<InProcessHistory> history_;
+  const std::shared_ptr<InProcessHistory> history_;
+  mutable dds_entity_t guard_ = 0;  // 0 until condition()
 };
 
 }  // namespace

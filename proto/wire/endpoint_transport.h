@@ -64,7 +64,7 @@ class ReaderTransport {
                     const std::function<bool(const Arrival&)>& accept) = 0;
   virtual int MatchedWriters() const = 0;
   // A condition of the reader's participant, triggered exactly while the reader holds
-  // samples; owned by the transport (a WaitSet attaches it).
+  // samples; owned by the transport (a WaitSet attaches it). May be made on first use.
   virtual dds_entity_t condition() const = 0;
   // The DDS reader, 0 for an in-process one.
   virtual dds_entity_t dds_reader() const = 0;

@@ -14,47 +14,76 @@ size_t Capacity(const TopicSpec& topic, ReaderKind kind) {
 
 }  // namespace
 
-InProcessHistory::InProcessHistory(const TopicSpec& topic, ReaderKind kind, dds_entity_t guard)
+InProcessHistory::InProcessHistory(const TopicSpec& topic, ReaderKind kind)
     : capacity_(Capacity(topic, kind)),
-      blocks_(kind == ReaderKind::kMember && topic.kind == TopicKind::kData),
-      guard_(guard) {}
+      blocks_(kind == ReaderKind::kMember && topic.kind == TopicKind::kData) {}
+
+void InProcessHistory::AttachGuard(dds_entity_t guard) {
+  MutexLock lock(mutex_);
+  guard_ = guard;
+  SetTriggered(!samples_.empty());
+}
 
 // Cyclone's guard condition takes its own lock only, and never calls back: safe under ours.
-void InProcessHistory::SetTriggered(bool triggered) { dds_set_guardcondition(guard_, triggered); }
+// It stays under ours so that it always agrees with the history (set after the take that
+// emptied it, it would wake a WaitSet for nothing until the next sample).
+void InProcessHistory::SetTriggered(bool triggered) {
+  if (guard_ != 0) dds_set_guardcondition(guard_, triggered);
+}
 
 InProcessHistory::Push InProcessHistory::Add(InProcessSample sample, bool may_block,
                                              std::chrono::steady_clock::time_point deadline,
                                              bool& blocked) {
-  MutexLock lock(mutex_);
-  blocked = false;
-  if (samples_.size() >= capacity_ && blocks_ && may_block) {
-    blocked = true;
-    while (samples_.size() >= capacity_ && !closed_) {
-      if (!has_room_.WaitUntil(mutex_, deadline) && samples_.size() >= capacity_ && !closed_)
-        return Push::kTimedOut;
+  InProcessSample superseded;  // freed after the lock is released
+  bool wake = false;
+  {
+    MutexLock lock(mutex_);
+    blocked = false;
+    if (samples_.size() >= capacity_ && blocks_ && may_block) {
+      blocked = true;
+      ++waiting_writers_;
+      while (samples_.size() >= capacity_ && !closed_) {
+        if (!has_room_.WaitUntil(mutex_, deadline) && samples_.size() >= capacity_ && !closed_) {
+          --waiting_writers_;
+          return Push::kTimedOut;
+        }
+      }
+      --waiting_writers_;
+    }
+    if (closed_) return Push::kClosed;
+    while (samples_.size() >= capacity_) {
+      superseded = std::move(samples_.front());
+      samples_.pop_front();
+    }
+    samples_.push_back(std::move(sample));
+    if (samples_.size() == 1) {
+      SetTriggered(true);
+      wake = waiting_readers_ > 0;
     }
   }
-  if (closed_) return Push::kClosed;
-  while (samples_.size() >= capacity_) samples_.pop_front();
-  samples_.push_back(std::move(sample));
-  if (samples_.size() == 1) {
-    SetTriggered(true);
-    has_sample_.Signal();
-  }
+  // After the unlock: the woken reader finds the mutex free instead of blocking on it again.
+  if (wake) has_sample_.Signal();
   return Push::kDelivered;
 }
 
 InProcessSample InProcessHistory::Take(std::chrono::steady_clock::time_point deadline) {
-  MutexLock lock(mutex_);
-  while (samples_.empty()) {
-    // A poll (the roles' loops poll every reader in turn) returns without a system call.
-    if (std::chrono::steady_clock::now() >= deadline) return nullptr;
-    has_sample_.WaitUntil(mutex_, deadline);
+  InProcessSample sample;
+  bool wake = false;
+  {
+    MutexLock lock(mutex_);
+    while (samples_.empty()) {
+      // A poll (the roles' loops poll every reader in turn) returns without a system call.
+      if (std::chrono::steady_clock::now() >= deadline) return nullptr;
+      ++waiting_readers_;
+      has_sample_.WaitUntil(mutex_, deadline);
+      --waiting_readers_;
+    }
+    sample = std::move(samples_.front());
+    samples_.pop_front();
+    if (samples_.empty()) SetTriggered(false);
+    wake = waiting_writers_ > 0;
   }
-  InProcessSample sample = std::move(samples_.front());
-  samples_.pop_front();
-  if (samples_.empty()) SetTriggered(false);
-  if (blocks_) has_room_.SignalAll();
+  if (wake) has_room_.SignalAll();
   return sample;
 }
 

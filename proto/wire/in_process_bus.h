@@ -51,13 +51,17 @@ struct InProcessMessage {
 };
 using InProcessSample = std::shared_ptr<const InProcessMessage>;
 
-// One reader's history. Its guard condition (a DDS entity of the reader's participant) is
-// triggered exactly while the history holds a sample, so that a DDS waitset wakes on it as
-// on a DDS reader's read condition.
+// One reader's history. Once given a guard condition (a DDS entity of the reader's
+// participant), it keeps it triggered exactly while the history holds a sample, so that a DDS
+// waitset wakes on it as on a DDS reader's read condition; without one it makes no DDS call.
+// A writer wakes a reader blocked in Take after releasing the history's lock.
 class InProcessHistory {
  public:
-  // `guard`: a guard condition this history sets and resets; the caller owns it.
-  InProcessHistory(const TopicSpec& topic, ReaderKind kind, dds_entity_t guard);
+  InProcessHistory(const TopicSpec& topic, ReaderKind kind);
+
+  // From now on sets and resets `guard` (triggered at once if a sample is there); the caller
+  // owns it and keeps it while the history lives.
+  void AttachGuard(dds_entity_t guard) UNTHROTTLE_EXCLUDES(mutex_);
 
   enum class Push { kDelivered, kClosed, kTimedOut };
   // Appends `sample`. When the history is full: a blocking push (a member kData reader of a
@@ -75,12 +79,15 @@ class InProcessHistory {
 
   const size_t capacity_;
   const bool blocks_;  // a full history holds back keep-all writers (a member kData reader)
-  const dds_entity_t guard_;
   Mutex mutex_;
   CondVar has_sample_;  // a reader waits in Take
   CondVar has_room_;    // a writer waits in Add
   std::deque<InProcessSample> samples_ UNTHROTTLE_GUARDED_BY(mutex_);
   bool closed_ UNTHROTTLE_GUARDED_BY(mutex_) = false;
+  dds_entity_t guard_ UNTHROTTLE_GUARDED_BY(mutex_) = 0;  // 0: none yet
+  // Threads waiting in Take and in Add: signalled only when there is one.
+  int waiting_readers_ UNTHROTTLE_GUARDED_BY(mutex_) = 0;
+  int waiting_writers_ UNTHROTTLE_GUARDED_BY(mutex_) = 0;
 };
 
 // One topic of one run's bus: who writes and who reads it.

@@ -134,7 +134,8 @@ class RawReader {
   dds_entity_t reader() const;
   // A condition of the participant, triggered exactly while the reader holds samples (valid
   // or not), on either transport: a DDS read condition or, in-process, a guard condition.
-  // The reader owns it; WaitSet attaches it.
+  // The reader owns it; WaitSet attaches it. In-process it is made on first use (throws
+  // WireError if DDS refuses it): until then the reader makes no DDS call per sample.
   dds_entity_t condition() const;
   // Writers currently matched.
   int MatchedWriters() const;

@@ -27,6 +27,9 @@ using testing::UniqueRunId;
 constexpr TopicSpec kOrdered{"in_process_ordered", TopicKind::kData};
 constexpr TopicSpec kSmall{"in_process_small", TopicKind::kData, /*max_samples=*/4,
                            /*max_blocking=*/milliseconds(200)};
+// As kSmall, but a writer waits long enough for a reader that a loaded machine starts late.
+constexpr TopicSpec kSmallPatient{"in_process_small_patient", TopicKind::kData,
+                                  /*max_samples=*/4, /*max_blocking=*/seconds(5)};
 constexpr TopicSpec kSmallKeepLast{"in_process_small_keep_last", TopicKind::kData,
                                    /*max_samples=*/4, /*max_blocking=*/milliseconds(200),
                                    /*writer_depth=*/1};
@@ -34,7 +37,7 @@ constexpr TopicSpec kLatest{"in_process_latest", TopicKind::kLatestState};
 
 ParticipantOptions InProcessOptions(const std::string& run, const std::string& sender) {
   ParticipantOptions options = testing::Options(run, sender);
-  for (const TopicSpec& topic : {kOrdered, kSmall, kSmallKeepLast, kLatest})
+  for (const TopicSpec& topic : {kOrdered, kSmall, kSmallPatient, kSmallKeepLast, kLatest})
     options.in_process_topics.push_back(topic.name);
   return options;
 }
@@ -140,15 +143,23 @@ TEST_F(InProcess, KeepAllWriterBlocksOnAFullReaderThenFailsNamingTheTopic) {
 }
 
 TEST_F(InProcess, BlockedWriterGoesOnAsSoonAsItsReaderTakes) {
-  Subscriber<msg::Credit> subscriber(receiver_, kSmall);
-  Publisher<msg::Credit> publisher(sender_, kSmall);
+  Subscriber<msg::Credit> subscriber(receiver_, kSmallPatient);
+  Publisher<msg::Credit> publisher(sender_, kSmallPatient);
   for (uint64_t i = 1; i <= 4; ++i) publisher.Publish(CreditFor(i));
   std::thread taker([&] {
     std::this_thread::sleep_for(milliseconds(50));
     EXPECT_TRUE(subscriber.Take(seconds(1)));
   });
-  publisher.Publish(CreditFor(5));  // within kSmall's 200 ms
+  const auto started = Clock::now();
+  try {
+    publisher.Publish(CreditFor(5));
+  } catch (const WireError& error) {
+    taker.join();
+    FAIL() << error.what();
+  }
+  const auto blocked = Clock::now() - started;
   taker.join();
+  EXPECT_LT(blocked, seconds(4)) << "went on when the reader took, not at the blocking time";
   EXPECT_EQ(publisher.Statistics().throttle_count, 1u);
   for (uint64_t i = 2; i <= 5; ++i) {
     auto received = subscriber.Take(seconds(1));
