@@ -164,6 +164,10 @@ bool ReplayCore::ServeNext(msg::SampleBatch* out) {
   return true;
 }
 
+bool ReplayCore::WaitsForSteps() const {
+  return repeats_.empty() && (table_.size() == 0 || !limiter_.CanServe(limiter_.served() + 1));
+}
+
 void ReplayCore::StartWatch(Clock::time_point now, Clock::duration start_grace) {
   for (Liveness& actor : liveness_) actor.expected_by = now + start_grace;
 }

@@ -101,6 +101,13 @@ class ReplayCore {
   // otherwise false and `out` untouched. Serving may raise actors' credit.
   bool ServeNext(msg::SampleBatch* out);
 
+  // True when nothing but a transition batch can let ServeNext serve, whatever requests
+  // arrive meanwhile, repeats aside: the table is empty, or the next index to serve
+  // (served + 1; every later one needs more steps) needs more steps than were collected. The
+  // service then need not wake for requests: taking them with the next batch serves the same
+  // rows. O(1).
+  bool WaitsForSteps() const;
+
   // The credit message for one actor (< num_actors) as things stand.
   msg::Credit CreditFor(uint32_t actor_id) const;
 

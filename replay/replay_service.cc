@@ -88,6 +88,7 @@ ReplayService::ReplayService(const RoleContext& context, ReplayServiceOptions op
       credit_(context.participant, wire::kCreditTopic),
       stats_(context.participant, wire::kStatsTopic),
       waitset_(context.participant),
+      steps_waitset_(context.participant),
       last_credit_(core_.num_actors()),
       instance_(NewInstance()),
       persisted_(core_.num_actors()),
@@ -100,6 +101,8 @@ ReplayService::ReplayService(const RoleContext& context, ReplayServiceOptions op
   waitset_.Attach(transitions_);
   waitset_.Attach(requests_);
   waitset_.Attach(control_);
+  steps_waitset_.Attach(transitions_);
+  steps_waitset_.Attach(control_);
 }
 
 void ReplayService::Run() {
@@ -182,7 +185,7 @@ ReplayService::Ending ReplayService::ReceiveOnce(Clock::duration idle) {
     if (ending != Ending::kNone) return ending;
     received = true;
   }
-  if (!received) waitset_.Wait(idle);
+  if (!received) (core_.WaitsForSteps() ? steps_waitset_ : waitset_).Wait(idle);
   return Ending::kNone;
 }
 

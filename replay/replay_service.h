@@ -8,9 +8,11 @@
 // actor's Credit is published whenever it changes and all of them again every 200 ms (a
 // restarted actor learns where it stands); before the first sample batch it waits for 1
 // matched reader, before the first credit for num_actors, each at most 10 s, logging while it
-// waits. Stats about once per second. Batches an actor sent again (duplicates, refused) and
-// batches after a hole (refused until the actor sends the missing ones) are expected after a
-// delay or a loss: counted on stats (duplicate_batches, gap_batches) and logged as one line
+// waits. While no request can be served before more steps come (ReplayCore::WaitsForSteps) it
+// does not wake for requests: it takes them with the next transition batch, or within 10 ms
+// (its longest sleep). Stats about once per second. Batches an actor sent again (duplicates,
+// refused) and batches after a hole (refused until the actor sends the missing ones) are expected
+// after a delay or a loss: counted on stats (duplicate_batches, gap_batches) and logged as one line
 // per IntervalTally::kInterval, not one warning each.
 //
 // Snapshots go to <run_dir>/replay_snapshots/: on Control SNAPSHOT, every
@@ -128,7 +130,11 @@ class ReplayService {
   wire::Publisher<msg::Control> control_out_;  // STOP when the learner is lost
   wire::Publisher<msg::Credit> credit_;
   wire::Publisher<msg::Stats> stats_;
-  wire::WaitSet waitset_;
+  wire::WaitSet waitset_;  // transitions, requests, control
+  // transitions and control: while the core waits for steps (ReplayCore::WaitsForSteps) a
+  // request cannot be served, and in lockstep one arrives every step while the learner is
+  // still to publish its weights, the step's critical path; it is taken with the next batch.
+  wire::WaitSet steps_waitset_;
 
   ReaderGate batches_gate_{"sample_batches", 1, {}, {}};
   ReaderGate credit_gate_{"credit", 1, {}, {}};

@@ -198,6 +198,40 @@ TEST(ReplayCoreTest, ServesARequestOnlyOnceEnoughIsInsertedWithEnvStepsThen) {
   EXPECT_EQ(core.pending_requests(), 0u);
 }
 
+TEST(ReplayCoreTest, WaitsForStepsExactlyWhileNoRequestCouldBeServedWithoutABatch) {
+  ReplayCore core(MakeConfig(/*capacity=*/100, /*learning_starts=*/3, /*updates_per_step=*/1.0,
+                             /*max_step_lead=*/5));
+  msg::SampleBatch batch;
+  EXPECT_TRUE(core.WaitsForSteps()) << "an empty table";
+  ASSERT_EQ(core.Admit(MakeBatch(/*actor=*/0, /*first_step=*/1, /*count=*/3)).admission,
+            Admission::kInserted);
+  EXPECT_TRUE(core.WaitsForSteps()) << "request 1 needs learning_starts + 1 = 4 steps";
+  ASSERT_EQ(core.Admit(MakeBatch(/*actor=*/0, /*first_step=*/4, /*count=*/2)).admission,
+            Admission::kInserted);
+  EXPECT_FALSE(core.WaitsForSteps()) << "5 steps: requests 1 and 2 can be served";
+  for (uint64_t k = 1; k <= 2; ++k) {
+    ASSERT_EQ(core.AddRequest(Request(k)), std::nullopt);
+    ASSERT_TRUE(core.ServeNext(&batch));
+  }
+  EXPECT_TRUE(core.WaitsForSteps()) << "request 3 needs a sixth step";
+  // Whatever comes now without a batch is not served: the claim WaitsForSteps makes.
+  ASSERT_EQ(core.AddRequest(Request(3)), std::nullopt);
+  ASSERT_EQ(core.AddRequest(Request(5)), std::nullopt);
+  EXPECT_FALSE(core.ServeNext(&batch));
+  msg::SampleRequest repeat = Request(2);
+  repeat.set_repeat(true);
+  ASSERT_EQ(core.AddRequest(repeat), std::nullopt);
+  EXPECT_FALSE(core.WaitsForSteps()) << "a repeat is served at once";
+  ASSERT_TRUE(core.ServeNext(&batch));
+  EXPECT_EQ(batch.request_index(), 2u);
+  EXPECT_TRUE(core.WaitsForSteps());
+  ASSERT_EQ(core.Admit(MakeBatch(/*actor=*/0, /*first_step=*/6, /*count=*/1)).admission,
+            Admission::kInserted);
+  EXPECT_FALSE(core.WaitsForSteps());
+  ASSERT_TRUE(core.ServeNext(&batch));
+  EXPECT_EQ(batch.request_index(), 3u);
+}
+
 TEST(ReplayCoreTest, IgnoresRepeatedAndMalformedRequests) {
   ReplayCore core(MakeConfig(/*capacity=*/100));
   ASSERT_EQ(core.Admit(MakeBatch(/*actor=*/0, /*first_step=*/1, /*count=*/1)).admission,
