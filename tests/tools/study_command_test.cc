@@ -129,6 +129,11 @@ TEST(StudyCommand, InterruptedStudyRunAgainContinuesWhereItStopped) {
   const std::string info = Slurp(base / "cut" / "runs" / "baseline-s1" / "run_info.txt");
   EXPECT_EQ(Count(info, "launch_wall_s: "), 2u) << info;
   EXPECT_EQ(Count(info, " suspended\n"), 1u) << info;
+  // The study's wall time is that of both invocations (the refused one ran nothing).
+  EXPECT_EQ(Count(Slurp(base / "cut" / "invocations.txt"), "started "), 2u);
+  EXPECT_NE(Slurp(base / "cut" / "timing.txt").find(" over 2 invocations (the last "),
+            std::string::npos)
+      << Slurp(base / "cut" / "timing.txt");
 
   ASSERT_EQ(RunUnthrottle(args("whole", 12000), base / "whole.log"), 0)
       << Slurp(base / "whole.log");
@@ -137,6 +142,13 @@ TEST(StudyCommand, InterruptedStudyRunAgainContinuesWhereItStopped) {
   ASSERT_EQ(RunUnthrottle(study, base / "third.log"), 0) << Slurp(base / "third.log");
   const std::string third = Slurp(base / "third.log");
   EXPECT_EQ(Count(third, "completed by an earlier invocation"), 3u) << third;
+  // A line of the record that does not parse is named and left out; the report still comes.
+  std::ofstream(base / "cut" / "invocations.txt", std::ios::app) << "garbage\n";
+  ASSERT_EQ(RunUnthrottle(study, base / "fourth.log"), 0) << Slurp(base / "fourth.log");
+  const std::string fourth = Slurp(base / "fourth.log");
+  EXPECT_NE(fourth.find("invocations.txt:4: not an invocation record"), std::string::npos)
+      << fourth;
+  EXPECT_NE(fourth.find(" over 4 invocations (the last "), std::string::npos) << fourth;
   EXPECT_EQ(Slurp(base / "cut" / "curves.csv"), Slurp(base / "whole" / "curves.csv"));
 
   const std::string curves_before = Slurp(base / "cut" / "curves.csv");

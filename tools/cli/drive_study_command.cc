@@ -212,9 +212,9 @@ int RunDriveStudyCommand(DriveStudyOptions options, const std::atomic<bool>& int
             << options.jobs << " at a time, in " << study_dir.string() << "\n"
             << study::DescribeWarm(warm) << std::flush;
 
-  double wall_s = 0;
+  StudyWallTime wall;
   const std::vector<deploy::SweepResult> results =
-      RunStudySweep(runs, options.jobs, interrupt, wall_s);
+      RunStudySweep(runs, options.jobs, interrupt, study_dir, wall);
 
   const auto completed = [](const deploy::SweepResult& r) { return r.outcome.completed; };
   if (!std::all_of(results.begin(), results.end(), completed)) {
@@ -241,7 +241,7 @@ int RunDriveStudyCommand(DriveStudyOptions options, const std::atomic<bool>& int
   study::WriteDriveCurves(study_dir / study::kDriveCurvesFile, points);
   study::WriteTrainingValues(study_dir / study::kTrainingFile, training);
   const int status = study::RunReport(study_dir.string(), std::cout);
-  const std::string timing = FormatSweepTiming(results, wall_s, options.jobs);
+  const std::string timing = FormatSweepTiming(results, wall, options.jobs);
   std::cout << timing;
   study::WriteTextFile(study_dir / "timing.txt", timing);
   return status;

@@ -2,11 +2,13 @@
 
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <chrono>
 #include <ctime>
 #include <fstream>
 #include <iomanip>
 #include <iostream>
+#include <sstream>
 
 #include "common/run_config.h"
 #include "common/seconds.h"
@@ -28,32 +30,83 @@ std::string DefaultStudyDir(const std::string& name) {
   return "studies/" + name + "-" + stamp;
 }
 
+namespace {
+
+std::string UtcNow() {
+  const std::time_t now = std::time(nullptr);
+  std::tm utc{};
+  gmtime_r(&now, &utc);
+  char stamp[32];
+  std::strftime(stamp, sizeof(stamp), "%Y-%m-%dT%H:%M:%SZ", &utc);
+  return stamp;
+}
+
+// Appends this invocation to the study folder's record and sums the record.
+void RecordInvocation(const std::filesystem::path& study_dir, const std::string& started,
+                      size_t completed, size_t runs, StudyWallTime& wall) {
+  const std::filesystem::path record = study_dir / kInvocationsFile;
+  std::ofstream(record, std::ios::app)
+      << "started " << started << " wall_s " << std::fixed << std::setprecision(1)
+      << wall.this_invocation_s << " completed " << completed << " of " << runs << "\n";
+  std::ifstream in(record);
+  std::string line;
+  for (int number = 1; std::getline(in, line); ++number) {
+    std::istringstream fields(line);
+    std::string started_word, stamp, wall_word;
+    double seconds = 0;
+    if (fields >> started_word >> stamp >> wall_word >> seconds && started_word == "started" &&
+        wall_word == "wall_s" && seconds >= 0) {
+      wall.all_invocations_s += seconds;
+      ++wall.invocations;
+    } else {
+      spdlog::warn(
+          "{}:{}: not an invocation record (\"started <UTC> wall_s <s> ...\"); left out of the "
+          "study's wall time",
+          record.string(), number);
+    }
+  }
+}
+
+}  // namespace
+
 std::vector<deploy::SweepResult> RunStudySweep(const std::vector<deploy::SweepRun>& runs, int jobs,
                                                const std::atomic<bool>& interrupt,
-                                               double& wall_s) {
+                                               const std::filesystem::path& study_dir,
+                                               StudyWallTime& wall) {
   deploy::SweepOptions sweep;
   sweep.jobs = jobs;
   sweep.progress = &std::cout;
   sweep.interrupt = &interrupt;
+  const std::string started_utc = UtcNow();
   const auto started = std::chrono::steady_clock::now();
   std::vector<deploy::SweepResult> results = deploy::RunSweep(runs, sweep);
-  wall_s = Seconds(std::chrono::steady_clock::now() - started);
+  wall = StudyWallTime{};
+  wall.this_invocation_s = Seconds(std::chrono::steady_clock::now() - started);
+  const size_t completed = std::count_if(
+      results.begin(), results.end(), [](const auto& result) { return result.outcome.completed; });
+  RecordInvocation(study_dir, started_utc, completed, results.size(), wall);
   return results;
 }
 
-std::string FormatSweepTiming(const std::vector<deploy::SweepResult>& results, double wall_s,
-                              int jobs) {
+std::string FormatSweepTiming(const std::vector<deploy::SweepResult>& results,
+                              const StudyWallTime& wall, int jobs) {
   std::ostringstream timing;
-  timing << "\nwall time of the study: " << std::fixed << std::setprecision(1) << wall_s << " s on "
-         << jobs << " parallel runs\n";
+  timing << std::fixed << std::setprecision(1) << "\nwall time of the study: ";
+  if (wall.invocations > 1) {
+    timing << wall.all_invocations_s << " s over " << wall.invocations << " invocations (the last "
+           << wall.this_invocation_s << " s), " << jobs << " parallel runs in the last\n";
+  } else {
+    timing << wall.this_invocation_s << " s on " << jobs << " parallel runs\n";
+  }
   for (const auto& result : results) {
     const double run_wall_s = std::max(result.total_wall_s, result.outcome.wall_s);
     timing << "  " << std::left << std::setw(28) << result.run.label << std::right << std::setw(8)
            << std::setprecision(0) << result.run.config.total_steps() / std::max(1e-9, run_wall_s)
            << " steps/s  (" << std::setprecision(1) << run_wall_s << " s"
-           << (result.start == deploy::SweepStart::kCompleted ? ", completed by an earlier invocation"
+           << (result.start == deploy::SweepStart::kCompleted
+                   ? ", completed by an earlier invocation"
                : result.start == deploy::SweepStart::kResumed ? ", over every launch: resumed"
-                                                               : "")
+                                                              : "")
            << ")\n";
   }
   return timing.str();
@@ -87,7 +140,9 @@ void AddStudyOptions(CLI::App& command, StudyOptions& options) {
       ->delimiter(',')
       ->check(CLI::IsMember({"gated", "ungated"}))
       ->capture_default_str();
-  command.add_option("--seeds", options.seeds, "paired seeds")->check(CLI::PositiveNumber)->capture_default_str();
+  command.add_option("--seeds", options.seeds, "paired seeds")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
   command.add_option("--first-seed", options.first_seed, "first seed")->capture_default_str();
   command.add_option("--steps", options.steps, "environment steps per run")
       ->check(CLI::PositiveNumber)
@@ -95,7 +150,8 @@ void AddStudyOptions(CLI::App& command, StudyOptions& options) {
   command.add_option("--eval-every", options.eval_every, "evaluation interval in steps")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
-  command.add_flag("--quick", options.quick, "first look: 3 seeds, 12,000 steps, evaluation every 1,500");
+  command.add_flag("--quick", options.quick,
+                   "first look: 3 seeds, 12,000 steps, evaluation every 1,500");
   command.add_option("--out", options.out, "study folder (default: studies/<name>-<date>)");
   AddSweepOptions(command, options.jobs, options.overrides, options.verbose);
 }
@@ -103,7 +159,8 @@ void AddStudyOptions(CLI::App& command, StudyOptions& options) {
 void AddSweepOptions(CLI::App& command, int& jobs, std::vector<std::string>& overrides,
                      bool& verbose) {
   command.add_option("--jobs", jobs, "runs in parallel (default: number of cores)");
-  command.add_option("--set", overrides, "override a field of every run, e.g. sac.backend=\"torch\"");
+  command.add_option("--set", overrides,
+                     "override a field of every run, e.g. sac.backend=\"torch\"");
   command.add_flag("--verbose", verbose, "print the roles' logs (default: warnings only)");
 }
 
@@ -116,7 +173,8 @@ int RunStudyCommand(StudyOptions options, const std::atomic<bool>& interrupt) {
   // Parallel runs' role logs interleave into noise; the progress lines say what matters.
   if (!options.verbose) spdlog::set_level(spdlog::level::warn);
   if (options.jobs <= 0) options.jobs = MachineCores();
-  const std::filesystem::path study_dir = options.out.empty() ? DefaultStudyDir(options.name) : options.out;
+  const std::filesystem::path study_dir =
+      options.out.empty() ? DefaultStudyDir(options.name) : options.out;
   std::filesystem::create_directories(study_dir / "runs");
 
   study::StudySpec spec;
@@ -140,13 +198,13 @@ int RunStudyCommand(StudyOptions options, const std::atomic<bool>& interrupt) {
     }
   }
   std::cout << "study " << options.name << ": " << runs.size() << " runs (" << options.seeds
-            << " seeds x " << arms.size() << " arms, " << options.steps << " steps, evaluation every "
-            << options.eval_every << "), " << options.jobs << " at a time, in " << study_dir.string()
-            << std::endl;
+            << " seeds x " << arms.size() << " arms, " << options.steps
+            << " steps, evaluation every " << options.eval_every << "), " << options.jobs
+            << " at a time, in " << study_dir.string() << std::endl;
 
-  double wall_s = 0;
+  StudyWallTime wall;
   const std::vector<deploy::SweepResult> results =
-      RunStudySweep(runs, options.jobs, interrupt, wall_s);
+      RunStudySweep(runs, options.jobs, interrupt, study_dir, wall);
 
   std::vector<study::CurvePoint> points;
   bool complete = true;
@@ -169,7 +227,7 @@ int RunStudyCommand(StudyOptions options, const std::atomic<bool>& interrupt) {
   study::WriteCurves(study_dir / study::kCurvesFile, points);
   const int status = study::RunReport(study_dir.string(), std::cout);
 
-  const std::string timing = FormatSweepTiming(results, wall_s, options.jobs);
+  const std::string timing = FormatSweepTiming(results, wall, options.jobs);
   std::cout << timing;
   std::ofstream(study_dir / "timing.txt") << timing;
   return status;

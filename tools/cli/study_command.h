@@ -4,8 +4,8 @@
 // study, runs in parallel up to the number of cores, then the report, CSV and figures.
 
 #include <CLI/CLI.hpp>
-
 #include <atomic>
+#include <filesystem>
 #include <string>
 #include <vector>
 
@@ -21,9 +21,9 @@ struct StudyOptions {
   int first_seed = 1;
   int64_t steps = 40000;
   int64_t eval_every = 2500;
-  bool quick = false;  // 3 seeds, 12,000 steps, evaluation every 1,500
-  int jobs = 0;        // 0: the number of cores
-  std::string out;     // default: studies/<name>-<date>-<time>
+  bool quick = false;                  // 3 seeds, 12,000 steps, evaluation every 1,500
+  int jobs = 0;                        // 0: the number of cores
+  std::string out;                     // default: studies/<name>-<date>-<time>
   std::vector<std::string> overrides;  // applied to every run
   bool verbose = false;                // the roles' info logs (otherwise warnings only)
 };
@@ -39,14 +39,28 @@ int RunStudyCommand(StudyOptions options, const std::atomic<bool>& interrupt);
 // "studies/<name>-<yyyymmdd-hhmmss>", the default folder of a study.
 std::string DefaultStudyDir(const std::string& name);
 
-// Runs a study's runs `jobs` at a time, progress on stdout; `wall_s` gets the wall time.
+// A study's wall time: this invocation's and, since a study interrupted with Ctrl-C continues
+// when run again, that of every invocation on the same study folder, which keeps one line per
+// invocation in `kInvocationsFile` ("started <UTC> wall_s <s> completed <n> of <runs>").
+struct StudyWallTime {
+  double this_invocation_s = 0;
+  double all_invocations_s = 0;  // this one included
+  int invocations = 0;
+};
+inline constexpr char kInvocationsFile[] = "invocations.txt";
+
+// Runs a study's runs `jobs` at a time, progress on stdout, and adds this invocation to
+// `study_dir`'s invocation record (a line of it that does not parse is named in a warning and
+// left out of the sum; the record never stops a study).
 std::vector<deploy::SweepResult> RunStudySweep(const std::vector<deploy::SweepRun>& runs, int jobs,
                                                const std::atomic<bool>& interrupt,
-                                               double& wall_s);
+                                               const std::filesystem::path& study_dir,
+                                               StudyWallTime& wall);
 
-// The timing of a study's runs: the study's wall time, then steps/s and seconds of each run.
-std::string FormatSweepTiming(const std::vector<deploy::SweepResult>& results, double wall_s,
-                              int jobs);
+// The timing of a study's runs: the study's wall time (over every invocation when there were
+// several), then steps/s and seconds of each run.
+std::string FormatSweepTiming(const std::vector<deploy::SweepResult>& results,
+                              const StudyWallTime& wall, int jobs);
 
 // The configuration of one toy run: docs/TOY.md's protocol for `arm` ("baseline", "gated",
 // "ungated") and `seed`, then the overrides.
