@@ -119,7 +119,9 @@ std::vector<SweepResult> RunSweep(const std::vector<SweepRun>& runs, const Sweep
       size_t index;
       {
         MutexLock lock(shared.mutex);
-        if (shared.next >= runs.size() || shared.failure) return;
+        // Once interrupted, a run not yet started stays unstarted: launched, it would only
+        // be suspended seconds later, and resumed, not run whole, by the next invocation.
+        if (shared.next >= runs.size() || shared.failure || stop_all) return;
         index = shared.next++;
       }
       LaunchOptions launch;

@@ -104,6 +104,8 @@ TEST(StudyCommand, InterruptedStudyRunAgainContinuesWhereItStopped) {
   const std::string first = Slurp(base / "first.log");
   ASSERT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 130) << first;
   ASSERT_FALSE(std::filesystem::exists(base / "cut" / "report.txt")) << first;
+  // Two runs at a time: the third was waiting and is not started by the interrupted sweep.
+  EXPECT_FALSE(std::filesystem::exists(base / "cut" / "runs" / "ungated-s1")) << first;
 
   // A run folder it cannot read (here a config of before env.pendulum moved) is refused with
   // the reason, and what it saved stays.
