@@ -31,6 +31,8 @@
 
 namespace {
 
+constexpr int64_t kLearningStarts = 1000;
+
 using namespace unthrottle;
 using Clock = std::chrono::steady_clock;
 
@@ -80,6 +82,7 @@ ProcessUsage ProcessUse() {
 }
 
 struct Measured {
+  double wall_s = 0;  // the whole run: start-up, warm-up, updates, final evaluation, exit
   double steps_per_s = 0;
   double cpu_us_per_step = 0;  // CPU time of the whole run (all its threads) per step
   double waits_per_step = 0;   // voluntary context switches of all its threads per step
@@ -96,7 +99,7 @@ Measured RunScenario(const Scenario& scenario, const config::SacConfig& sac, int
   config.set_total_steps(steps);
   config.set_output_dir("/tmp/unthrottle-bench-e2e");
   config.mutable_env()->set_name("double_integrator");
-  config.mutable_replay()->set_learning_starts(1000);
+  config.mutable_replay()->set_learning_starts(kLearningStarts);
   config.mutable_replay()->set_capacity(100000);
   config.mutable_replay()->set_max_step_lead(scenario.lead);
   config.mutable_actor()->set_num_actors(scenario.actors);
@@ -127,6 +130,7 @@ Measured RunScenario(const Scenario& scenario, const config::SacConfig& sac, int
 
   Measured measured;
   measured.hops = wire::ReadHopTimes();
+  measured.wall_s = outcome.wall_s;
   measured.steps_per_s = steps / outcome.wall_s;
   const ProcessUsage after = ProcessUse();
   measured.cpu_us_per_step = 1e6 * (after.cpu_s - before.cpu_s) / steps;
@@ -211,6 +215,13 @@ int main(int argc, char** argv) {
   app.add_option("--free-running", free_running, "run the free-running scenarios")
       ->capture_default_str();
   CLI11_PARSE(app, argc, argv);
+  if (steps < kLearningStarts + 1000) {
+    std::cerr << "bench e2e: --steps must be at least " << kLearningStarts + 1000
+              << " (learning starts at " << kLearningStarts << ")\n";
+    return 2;
+  }
+  // The shorter run of the steady rate: a fifth of the updates.
+  const int64_t short_steps = kLearningStarts + (steps - kLearningStarts) / 5;
 
   std::cout << learner::FormatBlasInfo(learner::DescribeBlas()) << "\n\n";
   std::cout << std::fixed;
@@ -222,7 +233,8 @@ int main(int argc, char** argv) {
             << "bare updates/s" << std::setw(16) << "serial steps/s" << std::setw(18)
             << "lockstep steps/s" << std::setw(16) << "serial vs bare" << std::setw(18)
             << "pipe wall us/step" << std::setw(20) << "serial cpu us/step" << std::setw(17)
-            << "pipe cpu us/step" << std::setw(12) << "waits/step"
+            << "pipe cpu us/step" << std::setw(12) << "waits/step" << std::setw(16)
+            << "steady steps/s" << std::setw(16) << "steady vs bare"
             << "\n";
   const Scenario serial{"serial", 1, 1, 0, "serial"};
   const Scenario lockstep{"lockstep", 1, 1, 0};
@@ -234,9 +246,15 @@ int main(int argc, char** argv) {
     study::ApplyArm(arm, sac);
     const double bare = BareUpdatesPerSecond(sac, 2000);
     // Without the serial run its columns compare with the bare update instead.
-    const Measured one_loop =
-        serial_runs ? RunScenario(serial, sac, steps, transport) : Measured{bare, 0, 1, 1, {}};
+    Measured bare_only;
+    bare_only.steps_per_s = bare;
+    const Measured one_loop = serial_runs ? RunScenario(serial, sac, steps, transport) : bare_only;
     const Measured embedded = RunScenario(lockstep, sac, steps, transport);
+    // The steady lockstep rate, one update per step: the run's wall time less that of a
+    // shorter run of the same configuration, which has the same start-up, warm-up (steps
+    // without updates, which the whole run's steps/s counts too) and final evaluation.
+    const Measured shorter = RunScenario(lockstep, sac, short_steps, transport);
+    const double steady = (steps - short_steps) / std::max(1e-9, embedded.wall_s - shorter.wall_s);
     if (hops_arm.empty()) {
       hops_arm = arm;
       baseline_hops = embedded.hops;
@@ -250,7 +268,9 @@ int main(int argc, char** argv) {
               << one_loop.steps_per_s / bare << "x" << std::setw(18) << std::setprecision(0)
               << pipeline_us << std::setw(20) << one_loop.cpu_us_per_step << std::setw(17)
               << embedded.cpu_us_per_step - one_loop.cpu_us_per_step << std::setw(12)
-              << std::setprecision(2) << embedded.waits_per_step << "\n";
+              << std::setprecision(2) << embedded.waits_per_step << std::setw(16)
+              << std::setprecision(0) << steady << std::setw(15) << std::setprecision(2)
+              << steady / bare << "x\n";
   }
 
   if (!serial_runs)
@@ -279,10 +299,14 @@ int main(int argc, char** argv) {
               << 100 * m.learner_busy << "%" << std::setw(14) << std::setprecision(3) << m.ratio
               << "\n";
   }
-  std::cout << "\n(" << steps << " steps per run, learning_starts 1000, one update per step in "
+  std::cout << "\n(" << steps << " steps per run, learning_starts " << kLearningStarts
+            << ", one update per step in "
             << "lockstep; 'serial vs bare' = serial steps/s over the bare updates/s; 'pipe wall' "
             << "= 1/lockstep - 1/serial per step and 'pipe cpu' the same in CPU time of all "
             << "threads: what the distributed pipeline adds; 'waits/step' = the lockstep "
-            << "run's voluntary context switches per step, all threads)\n";
+            << "run's voluntary context switches per step, all threads; 'steady' = lockstep "
+            << "steps/s once learning runs: (steps - " << short_steps << ") over the wall time "
+            << "less that of a " << short_steps << "-step run, so start-up, warm-up and the final "
+            << "evaluation cancel)\n";
   return 0;
 }
