@@ -20,4 +20,4 @@ target_link_libraries(unthrottle_env_drive PUBLIC unthrottle_common unthrottle_m
 
 # Top-down pictures of a scenario and an episode (README.md, "Looking at an episode").
 add_executable(unthrottle-drive-render ${CMAKE_CURRENT_SOURCE_DIR}/render/render_main.cc)
-target_link_libraries(unthrottle-drive-render PRIVATE unthrottle_env_drive CLI11::CLI11)
+target_link_libraries(unthrottle-drive-render PRIVATE unthrottle_actors CLI11::CLI11)

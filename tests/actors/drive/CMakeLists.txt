@@ -14,3 +14,9 @@ endforeach()
 add_executable(drive_registry_test drive_registry_test.cc)
 target_link_libraries(drive_registry_test PRIVATE unthrottle_actors GTest::gtest_main)
 gtest_discover_tests(drive_registry_test)
+
+# The render tool's checkpoint policy against the learner's own export.
+add_executable(drive_render_checkpoint_test drive_render_checkpoint_test.cc)
+target_link_libraries(drive_render_checkpoint_test PRIVATE unthrottle_learner unthrottle_actors
+                      GTest::gtest_main)
+gtest_discover_tests(drive_render_checkpoint_test)
