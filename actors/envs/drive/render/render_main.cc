@@ -9,6 +9,7 @@
 //   unthrottle-drive-render --map CCC --seed 4 --policy scripted --frames 6 --out /tmp/ccc
 //   unthrottle-drive-render --policy checkpoint --checkpoint data/drive_warm/warm.ckpt \
 //       --seed 0 --episodes 50 --no-pictures --trace /tmp/warm.csv
+//   (--speed-cap and --steer-smoothing change the policy's action: what-if runs for diagnosis)
 
 #include <CLI/CLI.hpp>
 #include <algorithm>
@@ -101,6 +102,8 @@ int main(int argc, char** argv) {
   bool no_pictures = false;
   int frames = 8;
   int strip_steps = 0;
+  double speed_cap_km_h = 0;
+  double steer_smoothing = 0;
   int max_steps = 1000;
   double scale = 4;
   app.add_option("--map", map, "block count or block ids (env.drive.map)");
@@ -122,6 +125,14 @@ int main(int argc, char** argv) {
   app.add_option("--strip-steps", strip_steps,
                  "the strip covers the episode's last this many steps (0: all of it)")
       ->check(CLI::NonNegativeNumber);
+  // What-if levers for diagnosis: the policy's action is changed before the step, so the
+  // episode shows what a policy with that property would do.
+  app.add_option("--speed-cap", speed_cap_km_h,
+                 "what-if: above this speed (km/h) a positive throttle becomes 0 (0: off)")
+      ->check(CLI::NonNegativeNumber);
+  app.add_option("--steer-smoothing", steer_smoothing,
+                 "what-if: steering applied = c * previous + (1 - c) * policy's (0: off)")
+      ->check(CLI::Range(0.0, 0.99));
   app.add_option("--max-steps", max_steps, "stop after this many steps")
       ->check(CLI::PositiveNumber);
   app.add_option("--scale", scale, "pixels per metre of the scenario picture")
@@ -178,6 +189,7 @@ int main(int argc, char** argv) {
       double episode_return = 0;
       int saturated[2] = {0, 0};
       float action[2] = {0, 0};
+      double applied_steer = 0;
       while (step < max_steps) {
         if (expert) {
           expert->Act(obs.data(), action);
@@ -188,6 +200,14 @@ int main(int argc, char** argv) {
           follower.Act(env, action);
         }
         for (float& a : action) a = std::clamp(a, -1.0f, 1.0f);
+        if (speed_cap_km_h > 0 && env.ego().speed_km_h() > speed_cap_km_h) {
+          action[1] = std::min(action[1], 0.0f);
+        }
+        if (step > 0) {
+          action[0] = static_cast<float>(steer_smoothing * applied_steer +
+                                         (1 - steer_smoothing) * action[0]);
+        }
+        applied_steer = action[0];
         for (int i = 0; i < 2; ++i) saturated[i] += std::fabs(action[i]) >= 0.9f;
         const auto result = env.Step(action, obs.data());
         ++step;
