@@ -90,16 +90,18 @@ void Actor::Reconcile(const msg::Credit& credit, Out& out) {
     saved_.reset();
     if (std::optional<Resumption> resumption = PlanResume(saved, have)) {
       try {
-        const int fresh = collector_.RestoreState(CollectorStateFromProto(saved));
+        // Nothing is pending before the first credit; the held transitions of episodes that
+        // do not continue go out with the next batch.
+        const int fresh = collector_.RestoreState(CollectorStateFromProto(saved), pending_);
         core_.Adopt(saved.sent(), collector_.steps(), std::move(resumption->log));
         episodes_ended_ = saved.episodes();
         spdlog::info(
-            "{}: resumed from its saved state ({}): {} steps, {} of them sent again, {} "
-            "environments on a fresh episode",
+            "{}: resumed from its saved state ({}): {} steps, {} sent, {} of them sent again, "
+            "{} held in blame windows, {} environments on a fresh episode",
             name_,
             saved.cut_update() > 0 ? "cut after update " + std::to_string(saved.cut_update())
                                    : std::string("saved when stopped"),
-            saved.steps(), saved.sent() - have, fresh);
+            saved.steps(), saved.sent(), saved.sent() - have, collector_.held(), fresh);
         AddResent(std::move(resumption->missing), out);
         return;
       } catch (const std::invalid_argument& error) {
@@ -228,7 +230,6 @@ Actor::Out Actor::Suspend(Clock::time_point now) {
   Out out;
   waits_.End(now);
   if (!core_.credit()) return out;
-  collector_.ReleaseHeld(pending_);
   Flush(out);
   return out;
 }

@@ -96,10 +96,12 @@ class Actor {
   // started) and returns the batch when it is due (actor_service.h rule 7) with the summaries
   // of the episodes that ended.
   Out Step(Clock::time_point now);
-  // kFinish, once: the blame windows are emptied (blame 0) and everything goes out. The caller
+  // kFinish, once: the blame windows are emptied (blame 0: the run ends, its episodes are
+  // cut short) and everything goes out. The caller
   // waits for the replay's acknowledgment; kStep later (credit handed back) steps on.
   Out Finish(Clock::time_point now);
-  // kSuspend (and a stop before the first step): empties the windows and sends everything;
+  // kSuspend (and a stop before the first step): sends everything but what the blame windows
+  // hold (they are saved: a resumed run sends them when and as the uninterrupted one would);
   // nothing before the first credit (then there is nothing to save: SavedState is nullopt).
   Out Suspend(Clock::time_point now);
   // What a cut or a stop saves (actors/saved_state.h), or nullopt before the first credit.

@@ -53,11 +53,12 @@
 // without the replay).
 //
 // Resume and faults (the run's state, deploy/run_folder.h):
-// - Control CUT (the learner cut the run), and ctx.stop when save_on_stop is set: the blame
-//   windows are emptied (blame 0), the pending batch is sent, and the actor's state goes to
-//   <run_dir>/actor_state/actor-<id>.state (actors/actor_state_file.h): collector state
-//   (environments mid-episode, random streams, episode counters, steps), the policy it acts
-//   with, and the batches the replay had not acknowledged. Then Run returns. Control STOP
+// - Control CUT (the learner cut the run), and ctx.stop when save_on_stop is set: the pending
+//   batch is sent, and the actor's state goes to <run_dir>/actor_state/actor-<id>.state
+//   (actors/actor_state_file.h): collector state (environments mid-episode, or the seed and
+//   actions of episodes they cannot save; the blame windows' held transitions, which stay
+//   unsent; random streams, episode counters, steps), the policy it acts with, and the
+//   batches the replay had not acknowledged. Then Run returns. Control STOP
 //   saves nothing (the run is over).
 // - With `restore`, that state is loaded at construction (its policy at once) and applied at
 //   the first credit: when the replay holds exactly the state's transitions, or fewer and
@@ -148,7 +149,8 @@ class ActorService {
   void AwaitAcknowledgments();
 
   void Finish();
-  // Cut or stopped by the host: empties the windows, sends everything, saves the state.
+  // Cut or stopped by the host: sends what is pending (the blame windows keep theirs), saves
+  // the state.
   void Suspend(const char* why);
   void PublishStats(Clock::time_point now);
 

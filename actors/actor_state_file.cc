@@ -5,6 +5,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "actors/transition.h"
 #include "common/durable_file.h"
 
 namespace unthrottle::actors {
@@ -73,6 +74,17 @@ void CollectorStateToProto(const Collector::State& collector, state::ActorState*
     slot->mutable_obs()->Add(env.obs.begin(), env.obs.end());
     slot->set_has_env_state(env.env.has_value());
     if (env.env) slot->set_env_state(*env.env);
+    if (env.episode) {
+      slot->mutable_episode()->set_seed(env.episode->seed);
+      slot->mutable_episode()->mutable_actions()->Add(env.episode->actions.begin(),
+                                                      env.episode->actions.end());
+    }
+    if (!env.held.empty()) {
+      msg::TransitionBatch* held = slot->mutable_held();
+      held->set_obs_dim(static_cast<uint32_t>(env.held.front().obs.size()));
+      held->set_act_dim(static_cast<uint32_t>(env.held.front().action.size()));
+      for (const Transition& transition : env.held) AppendTransition(transition, nullptr, *held);
+    }
   }
 }
 
@@ -93,6 +105,18 @@ Collector::State CollectorStateFromProto(const state::ActorState& saved) {
     env.score = slot.score();
     env.obs.assign(slot.obs().begin(), slot.obs().end());
     if (slot.has_env_state()) env.env = slot.env_state();
+    if (slot.has_episode()) {
+      env.episode = Collector::EpisodeLog{
+          slot.episode().seed(),
+          std::vector<float>(slot.episode().actions().begin(), slot.episode().actions().end())};
+    }
+    for (uint32_t row = 0; row < slot.held().count(); ++row) {
+      try {
+        env.held.push_back(TransitionAt(slot.held(), static_cast<int>(row)));
+      } catch (const std::invalid_argument& error) {
+        throw std::invalid_argument("envs[" + std::to_string(i) + "].held: " + error.what());
+      }
+    }
   }
   return collector;
 }

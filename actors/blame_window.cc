@@ -8,7 +8,7 @@
 namespace unthrottle::actors {
 
 BlameWindow::BlameWindow(int obs_dim, int act_dim, const BlameRule& rule)
-    : act_dim_(act_dim), rule_(rule), blame_(std::max(act_dim, 0)) {
+    : obs_dim_(obs_dim), act_dim_(act_dim), rule_(rule), blame_(std::max(act_dim, 0)) {
   if (obs_dim <= 0 || act_dim <= 0) {
     throw std::invalid_argument("BlameWindow: obs_dim and act_dim must be positive (got " +
                                 std::to_string(obs_dim) + ", " + std::to_string(act_dim) + ")");
@@ -21,9 +21,7 @@ BlameWindow::BlameWindow(int obs_dim, int act_dim, const BlameRule& rule)
 }
 
 void BlameWindow::Add(const Transition& transition, msg::TransitionBatch& out) {
-  if (transition.action.size() != blame_.size() || transition.mean_action.size() != blame_.size() ||
-      (!ring_.empty() && (transition.obs.size() != ring_[0].obs.size() ||
-                          transition.next_obs.size() != ring_[0].next_obs.size()))) {
+  if (!Fits(transition)) {
     throw std::invalid_argument("BlameWindow::Add: transition of env " +
                                 std::to_string(transition.env_index) +
                                 " does not have the window's dimensions");
@@ -46,6 +44,40 @@ void BlameWindow::Add(const Transition& transition, msg::TransitionBatch& out) {
   }
   ring_[(begin_ + count_) % rule_.history] = transition;
   ++count_;
+}
+
+bool BlameWindow::Fits(const Transition& transition) const {
+  const size_t obs_dim = static_cast<size_t>(obs_dim_), act_dim = static_cast<size_t>(act_dim_);
+  return transition.obs.size() == obs_dim && transition.next_obs.size() == obs_dim &&
+         transition.action.size() == act_dim && transition.mean_action.size() == act_dim;
+}
+
+std::vector<Transition> BlameWindow::Held() const {
+  std::vector<Transition> held;
+  held.reserve(count_);
+  for (int i = 0; i < count_; ++i) held.push_back(ring_[(begin_ + i) % rule_.history]);
+  return held;
+}
+
+std::string BlameWindow::HeldProblem(const std::vector<Transition>& held) const {
+  const int limit = rule_.has_failures ? rule_.history : 0;
+  if (static_cast<int>(held.size()) > limit) {
+    return std::to_string(held.size()) + " held transitions, the blame window holds at most " +
+           std::to_string(limit);
+  }
+  for (size_t i = 0; i < held.size(); ++i) {
+    if (!Fits(held[i]))
+      return "held transition " + std::to_string(i) + " does not have the window's dimensions";
+  }
+  return "";
+}
+
+void BlameWindow::Hold(const std::vector<Transition>& held) {
+  if (const std::string problem = HeldProblem(held); !problem.empty())
+    throw std::invalid_argument("BlameWindow::Hold: " + problem);
+  begin_ = 0;
+  count_ = static_cast<int>(held.size());
+  std::copy(held.begin(), held.end(), ring_.begin());
 }
 
 void BlameWindow::Flush(msg::FailureKind failure, msg::TransitionBatch& out) {

@@ -12,6 +12,7 @@
 //
 // Storage for `history` transitions is allocated once; Add and Flush only copy.
 
+#include <string>
 #include <vector>
 
 #include "actors/transition.h"
@@ -46,7 +47,21 @@ class BlameWindow {
   // Transitions currently held back.
   int held() const { return count_; }
 
+  // Resuming a run: the held transitions, oldest first (the window's whole state: whether
+  // the episode failed is known only when it ends, and the window then empties).
+  std::vector<Transition> Held() const;
+  // Replaces what the window holds by `held` (what Held returned), oldest first. Throws
+  // std::invalid_argument, with the window unchanged, when `held` is more than the window
+  // holds or a transition does not have its dimensions (HeldProblem).
+  void Hold(const std::vector<Transition>& held);
+  // Why Hold would refuse `held`, or an empty string.
+  std::string HeldProblem(const std::vector<Transition>& held) const;
+
  private:
+  // Whether `transition` has the window's dimensions.
+  bool Fits(const Transition& transition) const;
+
+  int obs_dim_;
   int act_dim_;
   BlameRule rule_;
   std::vector<Transition> ring_;  // `history` slots; the oldest held is at begin_

@@ -1,6 +1,9 @@
 #include "actors/collector.h"
 
+#include <spdlog/spdlog.h>
+
 #include <algorithm>
+#include <cstring>
 #include <stdexcept>
 #include <string>
 #include <utility>
@@ -79,7 +82,9 @@ int Collector::held() const {
 
 void Collector::StartEpisode(int index) {
   Slot& slot = slots_[index];
-  slot.env->Reset(slot.episode_seeds.NextU64(), &obs_[static_cast<size_t>(index) * spec_.obs_dim]);
+  slot.episode.seed = slot.episode_seeds.NextU64();
+  slot.episode.actions.clear();
+  slot.env->Reset(slot.episode.seed, &obs_[static_cast<size_t>(index) * spec_.obs_dim]);
   slot.episode_id = next_episode_id_++;
   slot.step_in_episode = 0;
   slot.train_return = 0;
@@ -128,6 +133,7 @@ void Collector::Step(EigenPolicy& policy, int count, int uniform, msg::Transitio
               transition_.mean_action.begin());
 
     const StepResult result = slot.env->Step(action, transition_.next_obs.data());
+    slot.episode.actions.insert(slot.episode.actions.end(), action, action + act_dim);
     ++steps_;
     transition_.reward = result.reward;
     transition_.terminated = result.terminated;
@@ -168,10 +174,6 @@ void Collector::ReleaseHeld(msg::TransitionBatch& out) {
 }
 
 Collector::State Collector::SaveState() const {
-  if (held() > 0) {
-    throw std::logic_error("Collector::SaveState: " + std::to_string(held()) +
-                           " transitions are held in blame windows (ReleaseHeld first)");
-  }
   State state;
   state.steps = steps_;
   state.policy_rng = policy_rng_.state();
@@ -188,11 +190,13 @@ Collector::State Collector::SaveState() const {
     env.score = slot.score;
     env.obs.assign(obs_.begin() + i * obs_dim, obs_.begin() + (i + 1) * obs_dim);
     env.env = slot.env->SaveState();
+    if (!env.env) env.episode = slot.episode;
+    env.held = slot.window.Held();
   }
   return state;
 }
 
-int Collector::RestoreState(const State& state) {
+int Collector::RestoreState(const State& state, msg::TransitionBatch& released) {
   const int k = num_envs();
   if (static_cast<int>(state.envs.size()) != k) {
     throw std::invalid_argument("Collector::RestoreState: the state has " +
@@ -204,11 +208,16 @@ int Collector::RestoreState(const State& state) {
                                 std::to_string(state.next_env) + " outside [0, " +
                                 std::to_string(k) + ")");
   }
-  for (const EnvState& env : state.envs) {
+  for (int i = 0; i < k; ++i) {
+    const EnvState& env = state.envs[i];
     if (static_cast<int>(env.obs.size()) != spec_.obs_dim) {
       throw std::invalid_argument("Collector::RestoreState: an observation of " +
                                   std::to_string(env.obs.size()) + " floats, '" + spec_.name +
                                   "' has " + std::to_string(spec_.obs_dim));
+    }
+    if (const std::string problem = slots_[i].window.HeldProblem(env.held); !problem.empty()) {
+      throw std::invalid_argument("Collector::RestoreState: environment " + std::to_string(i) +
+                                  ": " + problem);
     }
   }
   steps_ = state.steps;
@@ -220,16 +229,10 @@ int Collector::RestoreState(const State& state) {
     Slot& slot = slots_[i];
     const EnvState& env = state.envs[i];
     slot.episode_seeds = Rng(env.episode_seeds);
-    bool restored = false;
-    if (env.env) {
-      try {
-        slot.env->RestoreState(*env.env);
-        restored = true;
-      } catch (const std::exception&) {
-        restored = false;
-      }
-    }
-    if (!restored) {
+    slot.window.Hold(env.held);
+    if (!ContinueEpisode(i, env)) {
+      // Its held transitions end with the episode, cut short.
+      slot.window.Flush(msg::FAILURE_NONE, released);
       StartEpisode(i);
       ++fresh;
       continue;
@@ -242,6 +245,56 @@ int Collector::RestoreState(const State& state) {
               obs_.begin() + static_cast<size_t>(i) * spec_.obs_dim);
   }
   return fresh;
+}
+
+bool Collector::ContinueEpisode(int index, const EnvState& env) {
+  Slot& slot = slots_[index];
+  if (env.env) {
+    try {
+      slot.env->RestoreState(*env.env);
+    } catch (const std::exception&) {
+      return false;
+    }
+    slot.episode = {};  // not saved again: the environment saves its own state
+    return true;
+  }
+  if (!env.episode) return false;
+  const size_t act_dim = static_cast<size_t>(spec_.act_dim);
+  const std::vector<float>& actions = env.episode->actions;
+  const std::string which = "actor " + std::to_string(actor_id_) + ", environment " +
+                            std::to_string(index) + " ('" + spec_.name + "'), episode " +
+                            std::to_string(env.episode_id);
+  if (actions.size() != static_cast<size_t>(env.step_in_episode) * act_dim) {
+    spdlog::warn(
+        "{}: the saved episode has {} action values for {} steps; starting a fresh "
+        "episode",
+        which, actions.size(), env.step_in_episode);
+    return false;
+  }
+  // Simulated again into the scratch of transition_, which Step overwrites anyway.
+  float* obs = transition_.next_obs.data();
+  slot.env->Reset(env.episode->seed, obs);
+  for (uint32_t t = 0; t < env.step_in_episode; ++t) {
+    const StepResult result = slot.env->Step(&actions[t * act_dim], obs);
+    if (result.terminated || result.truncated) {
+      spdlog::warn(
+          "{}: simulated again from its seed and saved actions, the episode ends at "
+          "step {} of {}: the environment is not deterministic; starting a fresh "
+          "episode",
+          which, t + 1, env.step_in_episode);
+      return false;
+    }
+  }
+  if (std::memcmp(obs, env.obs.data(), env.obs.size() * sizeof(float)) != 0) {
+    spdlog::warn(
+        "{}: simulated again from its seed and {} saved actions, the episode does not "
+        "reach the saved observation: the environment is not deterministic; starting "
+        "a fresh episode",
+        which, env.step_in_episode);
+    return false;
+  }
+  slot.episode = *env.episode;
+  return true;
 }
 
 }  // namespace unthrottle::actors

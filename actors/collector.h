@@ -61,38 +61,52 @@ class Collector {
   void Step(EigenPolicy& policy, int count, int uniform, msg::TransitionBatch& out,
             std::vector<msg::EpisodeSummary>& ended);
 
-  // Empties every blame window into `out` with blame 0 (episodes cut short when the actor
-  // stops; they did not fail). Their episodes go on if stepped again.
+  // Empties every blame window into `out` with blame 0 (episodes cut short when the run
+  // ends; they did not fail). Their episodes go on if stepped again.
   void ReleaseHeld(msg::TransitionBatch& out);
 
   // Resuming a run: everything the next Step depends on besides the policy and its
-  // arguments. Per environment: its seed stream, episode bookkeeping, current observation
-  // and, where the environment can save it (Env::SaveState), the running episode.
+  // arguments. Per environment: its seed stream, episode bookkeeping, current observation,
+  // the blame window's held transitions and the running episode: its Env::SaveState where
+  // the environment can save it, else the episode's reset seed and the actions applied so
+  // far, from which RestoreState simulates the episode again (an environment is
+  // deterministic given its seed and actions; drive: at most max_episode_steps x act_dim
+  // floats).
+  struct EpisodeLog {
+    uint64_t seed = 0;           // the running episode's Env::Reset seed
+    std::vector<float> actions;  // step_in_episode x act_dim, the actions applied
+  };
   struct EnvState {
     Rng::State episode_seeds;
     uint64_t episode_id = 0;
     uint32_t step_in_episode = 0;
     double train_return = 0;
     double score = 0;
-    std::vector<float> obs;          // obs_dim floats
-    std::optional<std::string> env;  // nullopt: the environment cannot save its episode
+    std::vector<float> obs;             // obs_dim floats
+    std::optional<std::string> env;     // nullopt: the environment cannot save its episode
+    std::optional<EpisodeLog> episode;  // set where `env` is not (nullopt in older states)
+    std::vector<Transition> held;       // the blame window's, oldest first
   };
   struct State {
-    uint64_t steps = 0;
+    uint64_t steps = 0;  // taken: those sent and those held in the windows
     Rng::State policy_rng;
     uint64_t next_episode_id = 0;
     int next_env = 0;
     std::vector<EnvState> envs;
   };
-  // Throws std::logic_error while blame windows hold transitions (ReleaseHeld first: a
-  // window's contents are not part of the state).
+  // Held transitions are part of the state: a resumed collector sends them when and as the
+  // uninterrupted one would have.
   State SaveState() const;
-  // Continues from what SaveState of a collector of the same config and actor returned.
-  // An environment whose episode was not saved, or which refuses it, starts its next episode
-  // (from its restored seed stream) instead; returns how many did. Throws
+  // Continues from what SaveState of a collector of the same config and actor returned: the
+  // next Steps give what the saved collector's would have, bit for bit. An environment whose
+  // episode cannot be continued (no saved episode, RestoreState refuses it, or simulating
+  // the saved actions from the seed does not end in the saved observation: the environment
+  // is not deterministic; logged as a warning) starts its next episode (from its restored
+  // seed stream) instead, and that episode's held transitions go to `released` with blame 0
+  // (cut short, as at the end of a run); returns how many environments did. Throws
   // std::invalid_argument, with nothing changed, when the number of environments, the
-  // observation size or next_env does not fit.
-  int RestoreState(const State& state);
+  // observation size, next_env or the held transitions do not fit.
+  int RestoreState(const State& state, msg::TransitionBatch& released);
 
  private:
   struct Slot {
@@ -103,9 +117,13 @@ class Collector {
     uint32_t step_in_episode = 0;
     double train_return = 0;
     double score = 0;
+    EpisodeLog episode{};  // the running episode's seed and actions
   };
 
   void StartEpisode(int index);
+  // Continues environment `index`'s episode from `env` (env.env or env.episode); false when
+  // it cannot (the environment is then in an undefined episode: StartEpisode).
+  bool ContinueEpisode(int index, const EnvState& env);
 
   uint32_t actor_id_;
   EnvSpec spec_;

@@ -50,8 +50,12 @@ class Env {
   // Resuming a run (`unthrottle run --resume`): the running episode's state as bytes, such
   // that RestoreState on an environment made from the same config continues it exactly (the
   // same next observations, rewards and ends for the same actions). nullopt when this
-  // environment cannot (the default): a resumed actor then starts a fresh episode in its
-  // place, with the next seed of that environment's stream.
+  // environment cannot (the default): a resumed actor then continues the episode by Reset
+  // with its seed and Step through the actions applied so far, which is exact when the
+  // environment is deterministic given (seed, actions), as every environment should be
+  // (docs/ARCHITECTURE.md "Seeds and determinism"). When the simulated episode does not reach
+  // the saved observation, the actor warns and starts a fresh episode in its place, with the
+  // next seed of that environment's stream.
   virtual std::optional<std::string> SaveState() const { return std::nullopt; }
   // Continues the episode SaveState described. Throws std::invalid_argument when `state` is
   // not what SaveState of this kind of environment writes (the environment is then

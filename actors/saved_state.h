@@ -5,6 +5,12 @@
 // service reads and writes the file and applies the answers (actor_service.h "Resume and
 // faults").
 //
+// What is sent and what is saved never overlap: `sent` counts the transitions that went out
+// (those the replay had not acknowledged are kept as batches, and PlanResume sends again what
+// the replay lacks of them), while the blame windows' held transitions were never sent and are
+// saved with the collector (Collector::State), so a resumed actor sends them once, when the
+// uninterrupted one would have: steps = sent + held.
+//
 // Cost: O(size of the unacknowledged batches). Not thread-safe (no shared state).
 
 #include <cstdint>

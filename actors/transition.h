@@ -3,6 +3,7 @@
 // shapes"), and how it joins a TransitionBatch.
 
 #include <cstdint>
+#include <string>
 #include <vector>
 
 #include "unthrottle/messages.pb.h"
@@ -27,9 +28,15 @@ struct Transition {
   uint64_t policy_version = 0;   // of the policy that computed mean_action
 };
 
-// Appends `transition` with `blame` (act_dim values, each 0 or 1) to `batch` and counts it.
+// Appends `transition` with `blame` (act_dim values, each 0 or 1; nullptr: none, for a
+// transition whose blame is not known yet) to `batch` and counts it.
 // The batch's header fields (actor_id, dims, actor_steps) are the sender's to set.
 void AppendTransition(const Transition& transition, const float* blame,
                       msg::TransitionBatch& batch);
+
+// Row `row` of `batch` (its blame left out), the inverse of AppendTransition. Throws
+// std::invalid_argument naming the field when the batch's fields do not hold `row` with its
+// obs_dim and act_dim.
+Transition TransitionAt(const msg::TransitionBatch& batch, int row);
 
 }  // namespace unthrottle::actors

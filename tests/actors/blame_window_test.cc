@@ -177,6 +177,51 @@ TEST(BlameWindowTest, StoppingMidEpisodeReleasesHeldTransitionsWithBlameZero) {
   for (float blame : out.blame()) EXPECT_EQ(blame, 0.0f);
 }
 
+TEST(BlameWindowTest, AWindowHoldingWhatAnotherHeldEndsTheEpisodeAsThatOneWould) {
+  BlameWindow original(1, kActDim, kGated), copy(1, kActDim, kGated);
+  msg::TransitionBatch original_out, copy_out;
+  Transition transition(1, kActDim);
+  // Past a wrap of the ring, so the oldest held is not at its start.
+  for (int step = 0; step < 117; ++step) {
+    transition.mean_action = MeanAction(step);
+    transition.step_in_episode = step;
+    original.Add(transition, original_out);
+  }
+  copy.Hold(original.Held());
+  EXPECT_EQ(copy.held(), 100);
+  for (int step = 117; step < 130; ++step) {
+    transition.mean_action = MeanAction(step);
+    transition.step_in_episode = step;
+    msg::TransitionBatch ignored;
+    original.Add(transition, ignored);
+    copy.Add(transition, copy_out);
+  }
+  original_out.Clear();
+  original.Flush(msg::FAILURE_CRASH, original_out);
+  copy.Flush(msg::FAILURE_CRASH, copy_out);
+  ASSERT_EQ(copy_out.count(), 113u) << "13 pushed out, then the 100 held";
+  // The copy's last 100 are what the original flushed, blame included.
+  copy_out.set_obs_dim(1);
+  copy_out.set_act_dim(kActDim);
+  msg::TransitionBatch copy_flushed;
+  for (int i = 13; i < 113; ++i) {
+    const Transition row = TransitionAt(copy_out, i);
+    AppendTransition(row, copy_out.blame().data() + i * kActDim, copy_flushed);
+  }
+  EXPECT_EQ(copy_flushed.SerializeAsString(), original_out.SerializeAsString());
+  EXPECT_EQ(copy_out.step_in_episode(0), 17u) << "the oldest held by the copy left first";
+}
+
+TEST(BlameWindowTest, RefusesToHoldMoreThanItsHistoryOrOtherDimensions) {
+  BlameWindow window(1, kActDim, BlameRule{/*history=*/3, 0.9, 0.001, /*has_failures=*/true});
+  EXPECT_THROW(window.Hold(std::vector<Transition>(4, Transition(1, kActDim))),
+               std::invalid_argument);
+  EXPECT_THROW(window.Hold({Transition(1, /*act_dim=*/3)}), std::invalid_argument);
+  EXPECT_EQ(window.held(), 0);
+  BlameWindow without_failures(1, kActDim, BlameRule{3, 0.9, 0.001, /*has_failures=*/false});
+  EXPECT_THROW(without_failures.Hold({Transition(1, kActDim)}), std::invalid_argument);
+}
+
 TEST(BlameWindowTest, ZeroHistoryHoldsNothingAndBlamesNothing) {
   ScriptedEnv env(/*length=*/5, ScriptedEnv::Ending::kCrash, /*has_failures=*/true);
   BlameWindow window(1, kActDim, BlameRule{/*history=*/0, 0.9, 0.001, /*has_failures=*/true});

@@ -7,6 +7,7 @@
 #include <stdexcept>
 #include <vector>
 
+#include "actors/actor_state_file.h"
 #include "actors/envs/toy/double_integrator.h"
 #include "common/seeding.h"
 #include "tests/actors/policy_test_util.h"
@@ -208,6 +209,164 @@ TEST(CollectorTest, ReleaseHeldSendsUnfinishedEpisodesWithBlameZero) {
   collector.ReleaseHeld(out);
   EXPECT_EQ(out.count(), 10u);
   for (float blame : out.blame()) EXPECT_EQ(blame, 0.0f);
+}
+
+// A walk that crashes after `length` steps, deterministic given (seed, actions) and unable to
+// save its state, like the driving environment. With `drifts`, each Reset also moves the start
+// by the resets this instance has done: not deterministic given (seed, actions).
+class WalkEnv : public Env {
+ public:
+  WalkEnv(int length, bool drifts) : length_(length), drifts_(drifts) {
+    spec_ = {"walk", /*obs_dim=*/3, /*act_dim=*/2, /*max_episode_steps=*/length,
+             /*has_failures=*/true};
+  }
+  const EnvSpec& spec() const override { return spec_; }
+  int EvaluationEpisodes() const override { return 0; }
+  void ResetEvaluation(int index, float* obs) override { Reset(/*seed=*/index, obs); }
+  void Reset(uint64_t seed, float* obs) override {
+    state_ = {static_cast<float>(seed % 1000) / 1000.0f, 0, 0};
+    if (drifts_) state_[0] += 0.5f * static_cast<float>(resets_);
+    ++resets_;
+    std::copy(state_.begin(), state_.end(), obs);
+  }
+  StepResult Step(const float* action, float* next_obs) override {
+    state_[0] += 0.1f * action[0];
+    state_[1] += 0.1f * action[1];
+    state_[2] += 1;
+    std::copy(state_.begin(), state_.end(), next_obs);
+    StepResult result;
+    result.reward = -state_[0] * state_[0];
+    result.score = state_[1];
+    if (state_[2] >= static_cast<float>(length_)) {
+      result.terminated = true;
+      result.failure = msg::FAILURE_CRASH;
+    }
+    return result;
+  }
+
+ private:
+  std::vector<float> state_;  // position x, y and the step
+  int resets_ = 0;
+  EnvSpec spec_;
+  int length_;
+  bool drifts_;
+};
+
+constexpr int kWalkLength = 30;
+
+// Two walks with blame windows of 5.
+Collector WalkCollector(bool drifts) {
+  config::RunConfig config = ToyConfig(2);
+  config.mutable_actor()->set_blame_history(5);
+  std::vector<std::unique_ptr<Env>> envs;
+  for (int i = 0; i < 2; ++i) envs.push_back(std::make_unique<WalkEnv>(kWalkLength, drifts));
+  return Collector(std::move(envs), config, /*actor_id=*/0);
+}
+
+// `collector` after 8 steps of both walks and one of the first: mid-episode, windows full.
+Collector::State SavedMidEpisode(Collector& collector, EigenPolicy& policy) {
+  StepAll(collector, policy, /*steps=*/8, /*uniform=*/2);
+  msg::TransitionBatch out;
+  std::vector<msg::EpisodeSummary> ended;
+  collector.Step(policy, 1, 0, out, ended);
+  EXPECT_EQ(collector.held(), 10);
+  // Through the state file's message, as a resumed actor reads it.
+  state::ActorState saved;
+  CollectorStateToProto(collector.SaveState(), &saved);
+  state::ActorState read;
+  EXPECT_TRUE(read.ParseFromString(saved.SerializeAsString()));
+  return CollectorStateFromProto(read);
+}
+
+std::string Serialized(const std::vector<msg::EpisodeSummary>& summaries) {
+  std::string all;
+  for (const msg::EpisodeSummary& summary : summaries) all += summary.SerializeAsString();
+  return all;
+}
+
+TEST(CollectorTest, ARestoredCollectorReplaysEpisodesItCannotSaveAndSendsTheHeldAsTheOriginal) {
+  EigenPolicy policy(HeadBiasWeights(3, 2, /*mu_bias=*/2.0f, /*log_std_bias=*/-1.0f));
+  Collector original = WalkCollector(/*drifts=*/false);
+  const Collector::State state = SavedMidEpisode(original, policy);
+  ASSERT_TRUE(state.envs[0].episode.has_value()) << "the walk cannot save its state";
+  EXPECT_EQ(state.envs[0].episode->actions.size(), 9u * 2);
+  EXPECT_EQ(state.envs[1].held.size(), 5u);
+
+  Collector restored = WalkCollector(/*drifts=*/false);
+  msg::TransitionBatch released;
+  EXPECT_EQ(restored.RestoreState(state, released), 0) << "every episode continues";
+  EXPECT_EQ(released.count(), 0u);
+  EXPECT_EQ(restored.held(), 10);
+  EXPECT_EQ(restored.steps(), original.steps());
+
+  // Past the episodes' crashes, which blame what the windows held.
+  std::vector<msg::EpisodeSummary> original_ended, restored_ended;
+  const msg::TransitionBatch from_original = StepAll(original, policy, 60, 0, &original_ended);
+  const msg::TransitionBatch from_restored = StepAll(restored, policy, 60, 0, &restored_ended);
+  ASSERT_EQ(original_ended.size(), 4u);
+  EXPECT_EQ(from_restored.SerializeAsString(), from_original.SerializeAsString());
+  EXPECT_EQ(Serialized(restored_ended), Serialized(original_ended));
+  float blamed = 0;
+  for (float blame : from_original.blame()) blamed += blame;
+  EXPECT_GT(blamed, 0) << "the crashes blamed transitions in the band";
+  // And a second save of the restored collector replays too.
+  msg::TransitionBatch ignored;
+  Collector again = WalkCollector(/*drifts=*/false);
+  EXPECT_EQ(again.RestoreState(restored.SaveState(), ignored), 0);
+}
+
+TEST(CollectorTest, AnEpisodeThatDoesNotReplayToTheSavedObservationStartsAfreshAndReleasesItsHeld) {
+  EigenPolicy policy(HeadBiasWeights(3, 2, 2.0f, -1.0f));
+  Collector original = WalkCollector(/*drifts=*/true);
+  const Collector::State state = SavedMidEpisode(original, policy);
+
+  Collector restored = WalkCollector(/*drifts=*/true);
+  msg::TransitionBatch released;
+  EXPECT_EQ(restored.RestoreState(state, released), 2) << "both walks start afresh";
+  ASSERT_EQ(released.count(), 10u);
+  for (float blame : released.blame()) EXPECT_EQ(blame, 0.0f) << "cut short, not failed";
+  EXPECT_EQ(released.episode_id(0), state.envs[0].episode_id);
+  EXPECT_EQ(restored.held(), 0);
+  const msg::TransitionBatch next = StepAll(restored, policy, 1, 0);
+  for (uint64_t episode : next.episode_id()) EXPECT_GE(episode, state.next_episode_id);
+  EXPECT_EQ(restored.SaveState().envs[0].step_in_episode, 1u);
+}
+
+TEST(CollectorTest, AStateWithoutTheEpisodeLogStartsFreshEpisodesAsBefore) {
+  EigenPolicy policy(HeadBiasWeights(3, 2, 2.0f, -1.0f));
+  Collector original = WalkCollector(/*drifts=*/false);
+  Collector::State state = SavedMidEpisode(original, policy);
+  // What a state written before episodes were replayed holds: the windows were sent.
+  for (Collector::EnvState& env : state.envs) {
+    env.episode.reset();
+    env.held.clear();
+  }
+  Collector restored = WalkCollector(/*drifts=*/false);
+  msg::TransitionBatch released;
+  EXPECT_EQ(restored.RestoreState(state, released), 2);
+  EXPECT_EQ(released.count(), 0u);
+  EXPECT_EQ(restored.steps(), original.steps());
+}
+
+TEST(CollectorTest, RefusesAStateWhoseHeldTransitionsDoNotFitWithNothingChanged) {
+  EigenPolicy policy(HeadBiasWeights(3, 2, 2.0f, -1.0f));
+  Collector original = WalkCollector(/*drifts=*/false);
+  Collector::State state = SavedMidEpisode(original, policy);
+  state.envs[1].held.push_back(state.envs[1].held.back());  // 6 in a window of 5
+  Collector restored = WalkCollector(/*drifts=*/false);
+  msg::TransitionBatch released;
+  EXPECT_THROW(restored.RestoreState(state, released), std::invalid_argument);
+  EXPECT_EQ(restored.steps(), 0u);
+
+  state::ActorState saved;
+  CollectorStateToProto(original.SaveState(), &saved);
+  saved.mutable_envs(0)->mutable_held()->mutable_obs()->RemoveLast();
+  try {
+    CollectorStateFromProto(saved);
+    ADD_FAILURE() << "a truncated held batch was read";
+  } catch (const std::invalid_argument& error) {
+    EXPECT_NE(std::string(error.what()).find("envs[0].held"), std::string::npos) << error.what();
+  }
 }
 
 TEST(CollectorTest, RejectsPolicyOfOtherSpaces) {

@@ -88,7 +88,9 @@ TEST(CollectorState, ACollectorRestoredFromTheStateFileGoesOnBitIdentically) {
   ASSERT_TRUE(read.has_value());
 
   actors::Collector restored(config, /*actor_id=*/1);
-  EXPECT_EQ(restored.RestoreState(actors::CollectorStateFromProto(*read)), 0);
+  msg::TransitionBatch released;
+  EXPECT_EQ(restored.RestoreState(actors::CollectorStateFromProto(*read), released), 0);
+  EXPECT_EQ(released.count(), 0u);
   EXPECT_EQ(restored.steps(), original.steps());
   EXPECT_EQ(Collect(restored, policy, 200, 0), Collect(original, policy, 200, 0));
 }
@@ -98,7 +100,8 @@ TEST(CollectorState, RefusesAStateOfAnotherShapeAndAHalfFile) {
   actors::Collector collector(config, 0);
   actors::Collector::State state = collector.SaveState();
   state.envs.pop_back();
-  EXPECT_THROW(collector.RestoreState(state), std::invalid_argument);
+  msg::TransitionBatch released;
+  EXPECT_THROW(collector.RestoreState(state, released), std::invalid_argument);
 
   deploy::testing::TempDir dir("collector-state-bad");
   const fs::path path = actors::ActorStatePath(dir.path(), 0);

@@ -1,20 +1,23 @@
 // Resume: a lockstep run suspended partway and continued with `resume` computes exactly what
 // the run never stopped computes (curve.csv byte for byte, the learner's final parameters):
 // suspended by the launcher's interrupt (embedded), by SIGTERM to every role process, and by
-// Ctrl-C to `unthrottle run` then `unthrottle run --resume`. And --resume refuses what it
-// cannot continue.
+// Ctrl-C to `unthrottle run` then `unthrottle run --resume`; and on "drive", which cannot save
+// its episodes and whose blame windows hold transitions back at the cut. And --resume refuses
+// what it cannot continue.
 
 #include <gtest/gtest.h>
 #include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <functional>
 #include <set>
 #include <thread>
 
+#include "actors/actor_state_file.h"
 #include "common/run_config.h"
 #include "common/this_binary.h"
 #include "deploy/curve_file.h"
@@ -219,6 +222,70 @@ TEST(Resume, RunKilledOutrightResumesFromItsNewestStateAndCompletes) {
       {400, false}, {800, false}, {1200, false}, {1500, true}};
   EXPECT_EQ(steps, expected) << ReadFile(run_dir / "curve.csv") << ReadFile(log);
   EXPECT_EQ(FinalCheckpoint(run_dir).request_index(), uint64_t{kSteps - 300});
+}
+
+// A lockstep drive run small enough for a test (as DriveLockstep's, tests/tools): episodes of
+// at most 250 steps, so that the cut soon after the evaluation at 300 falls inside the second
+// episode; evaluations at 300, 600 and the final 900.
+config::RunConfig SmallDriveRun() {
+  config::RunConfig config;
+  config.set_seed(5);
+  config.set_total_steps(900);
+  config.set_mode("embedded");
+  config.mutable_env()->set_name("drive");
+  config.mutable_env()->mutable_drive()->set_eval_num_scenarios(2);
+  config.mutable_env()->mutable_drive()->set_horizon(250);
+  config.mutable_replay()->set_learning_starts(150);
+  config.mutable_eval()->set_eval_every(300);
+  config.mutable_sac()->add_hidden(32);
+  config.mutable_sac()->add_hidden(32);
+  config.mutable_sac()->set_batch_size(64);
+  config.mutable_sac()->set_bypass_off(false);
+  return config;
+}
+
+// "drive" has no Env::SaveState: the resumed actor simulates its running episode again from
+// the episode's seed and the saved actions, and its blame windows hold what they held at the
+// cut, so the resumed run sends every transition when and with the blame the uninterrupted
+// one does.
+TEST(Resume, DriveRunCutMidEpisodeWithTransitionsHeldResumesBitIdentically) {
+  TempDir dir("resume-drive");
+  LaunchOptions reference;
+  reference.config = SmallDriveRun();
+  reference.run_dir = dir.path() / "uninterrupted";
+  ASSERT_TRUE(LaunchRun(reference).completed);
+
+  std::atomic<bool> interrupt{false};
+  LaunchOptions options;
+  options.config = SmallDriveRun();
+  options.run_dir = dir.path() / "run";
+  options.interrupt = &interrupt;
+  options.on_progress = [&](const RunProgress& progress) {
+    if (progress.last_eval && progress.last_eval->env_step() >= 300) interrupt = true;
+  };
+  const RunOutcome suspended = LaunchRun(options);
+  ASSERT_TRUE(suspended.suspended);
+  const std::optional<actors::state::ActorState> saved =
+      actors::ReadActorState(options.run_dir / "actor_state" / "actor-0.state");
+  ASSERT_TRUE(saved.has_value());
+  ASSERT_EQ(saved->envs_size(), 1);
+  const actors::state::EnvSlot& slot = saved->envs(0);
+  ASSERT_GT(slot.step_in_episode(), 0u) << "cut between episodes: nothing to simulate again";
+  EXPECT_TRUE(slot.has_episode());
+  EXPECT_EQ(slot.episode().actions_size(), static_cast<int>(slot.step_in_episode()) * 2);
+  EXPECT_GT(slot.held().count(), 0u) << "the blame window held nothing at the cut";
+  EXPECT_EQ(saved->sent() + slot.held().count(), saved->steps());
+
+  LaunchOptions resume;
+  resume.resume = true;
+  resume.run_dir = options.run_dir;
+  const RunOutcome resumed = LaunchRun(resume);
+  ASSERT_TRUE(resumed.completed);
+  EXPECT_TRUE(resumed.faults.empty());
+  const std::string curve = ReadFile(reference.run_dir / "curve.csv");
+  EXPECT_EQ(std::count(curve.begin(), curve.end(), '\n'), 1 + 3) << curve;
+  EXPECT_EQ(ReadFile(options.run_dir / "curve.csv"), curve);
+  ExpectSameParameters(FinalCheckpoint(options.run_dir), FinalCheckpoint(reference.run_dir));
 }
 
 TEST(Resume, RefusesAFinishedRunAndAFolderWithoutARun) {
