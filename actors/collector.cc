@@ -71,6 +71,10 @@ Collector::Collector(std::vector<std::unique_ptr<Env>> envs, const config::RunCo
   noise_.resize(static_cast<size_t>(k) * spec_.act_dim);
   action_.resize(noise_.size());
   mean_action_.resize(noise_.size());
+  // The episode logs grow with each step; cleared per episode, they keep their storage.
+  for (Slot& slot : slots_)
+    slot.episode.actions.reserve(static_cast<size_t>(std::max(spec_.max_episode_steps, 0)) *
+                                 spec_.act_dim);
   for (int i = 0; i < k; ++i) StartEpisode(i);
 }
 
@@ -255,7 +259,7 @@ bool Collector::ContinueEpisode(int index, const EnvState& env) {
     } catch (const std::exception&) {
       return false;
     }
-    slot.episode = {};  // not saved again: the environment saves its own state
+    slot.episode.actions.clear();  // not saved: the environment saves its own state
     return true;
   }
   if (!env.episode) return false;

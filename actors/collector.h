@@ -105,7 +105,8 @@ class Collector {
   // seed stream) instead, and that episode's held transitions go to `released` with blame 0
   // (cut short, as at the end of a run); returns how many environments did. Throws
   // std::invalid_argument, with nothing changed, when the number of environments, the
-  // observation size, next_env or the held transitions do not fit.
+  // observation size, next_env or the held transitions do not fit. Cost: the saved episodes'
+  // steps, simulated again (drive: up to max_episode_steps per environment).
   int RestoreState(const State& state, msg::TransitionBatch& released);
 
  private:
