@@ -234,6 +234,13 @@ Actor::Out Actor::Suspend(Clock::time_point now) {
   return out;
 }
 
+Actor::Out Actor::ReleaseHeld() {
+  Out out;
+  collector_.ReleaseHeld(pending_);
+  Flush(out);
+  return out;
+}
+
 std::optional<state::ActorState> Actor::SavedState() const {
   if (!core_.credit()) return std::nullopt;
   return MakeSavedState(config_.run_id(), actor_id_, collector_.spec(), core_,

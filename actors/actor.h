@@ -107,6 +107,10 @@ class Actor {
   // What a cut or a stop saves (actors/saved_state.h), or nullopt before the first credit.
   // Call after Suspend. Throws what MakeSavedState throws.
   std::optional<state::ActorState> SavedState() const;
+  // After Suspend when its state could not be saved: the blame windows' transitions go out
+  // with blame 0, as a run's end sends them, so that the replay still gets every step (the
+  // next start continues from what the replay holds, with fresh episodes).
+  Out ReleaseHeld();
 
   // Why the replay is taken for lost at `now`, after no credit for `lost_after`, or nullopt.
   std::optional<std::string> ReplayLost(Clock::time_point now, Clock::duration lost_after) const;

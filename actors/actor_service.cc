@@ -184,7 +184,11 @@ void ActorService::Suspend(const char* why) {
   }
   Publish(out);
   AwaitAcknowledgments();
-  SaveToRunFolder(context_.run_dir, actor_);
+  if (!SaveToRunFolder(context_.run_dir, actor_)) {
+    // The windows' transitions live only in the state that was not written.
+    Publish(actor_.ReleaseHeld());
+    AwaitAcknowledgments();
+  }
   PublishStats(Clock::now());
   spdlog::info("{}: {} after {} steps ({} sent)", actor_.name(), why, actor_.steps(),
                actor_.core().sent());

@@ -17,6 +17,7 @@
 
 #include "actor_core_test_util.h"
 #include "actors/actor_state_store.h"
+#include "actors/env.h"
 #include "proto/unthrottle/stats_keys.h"
 #include "tests/actors/policy_test_util.h"
 
@@ -337,6 +338,36 @@ TEST_F(ActorTest, SuspendSendsThePendingStepsAndSavesTheCountsAndUnacknowledgedB
   EXPECT_EQ(saved->steps(), 6u);
   EXPECT_EQ(saved->unacknowledged_size(), 2);
   EXPECT_EQ(saved->policy().version(), 3u);
+}
+
+// On drive the blame windows hold a running episode's newest transitions: a suspend keeps them
+// for the saved state; when that state cannot be written, ReleaseHeld sends them with blame 0,
+// so the replay still gets every step.
+TEST_F(ActorTest, WhenTheStateIsNotSavedTheHeldTransitionsGoOutWithBlameZero) {
+  config::RunConfig config = config_;
+  config.mutable_env()->set_name("drive");
+  config.mutable_env()->set_max_episode_steps(1000);
+  config.mutable_actor()->set_envs_per_actor(1);
+  config.mutable_replay()->set_learning_starts(100);  // >= blame_history x envs
+  const EnvSpec spec = MakeEnv(config.env())->spec();
+  Actor actor(config, 0, start_);
+  actor.OnWeights(HeadBiasWeights(spec.obs_dim, spec.act_dim, 0.1f, -1.0f, 0), "learner");
+  actor.OnCredit(Credit(30, 0, 0, 0), start_);
+  StepWhileAllowed(actor, start_);
+  ASSERT_EQ(actor.steps(), 30u);
+  const Actor::Out suspended = actor.Suspend(start_);
+  uint64_t sent = 0;
+  for (const auto& batch : suspended.transitions) sent += batch.count();
+  ASSERT_LT(sent, 30u) << "the windows keep the running episode's transitions at a cut";
+
+  const Actor::Out released = actor.ReleaseHeld();
+  uint64_t released_count = 0;
+  for (const auto& batch : released.transitions) {
+    released_count += batch.count();
+    for (float blame : batch.blame()) EXPECT_EQ(blame, 0.0f);
+  }
+  EXPECT_EQ(sent + released_count, 30u);
+  EXPECT_EQ(actor.core().sent(), 30u);
 }
 
 TEST_F(ActorTest, AFinishedActorSendsEverythingAndStepsOnWhenCreditComesBack) {
