@@ -10,6 +10,7 @@
 #include <functional>
 #include <map>
 #include <sstream>
+#include <stdexcept>
 #include <string>
 
 #include "common/run_protocol.h"
@@ -86,6 +87,23 @@ ckpt::Checkpoint ReadCheckpointFile(const std::filesystem::path& path) {
   if (checkpoint.format_version() == 0)
     throw CheckpointError(path.string() + ": not a learner checkpoint (no format version)");
   return checkpoint;
+}
+
+msg::PolicyWeights ActingPolicy(const ckpt::Checkpoint& checkpoint) {
+  static const std::string kActorPrefix = "actor.";
+  msg::PolicyWeights weights;
+  weights.set_version(checkpoint.updates());
+  weights.set_obs_dim(checkpoint.obs_dim());
+  weights.set_act_dim(checkpoint.act_dim());
+  for (const msg::Tensor& tensor : checkpoint.parameters()) {
+    if (tensor.name().compare(0, kActorPrefix.size(), kActorPrefix) != 0) continue;
+    msg::Tensor* copy = weights.add_tensors();
+    *copy = tensor;
+    copy->set_name(tensor.name().substr(kActorPrefix.size()));
+  }
+  if (weights.tensors_size() == 0)
+    throw std::invalid_argument("learner checkpoint has no actor.* parameters");
+  return weights;
 }
 
 std::filesystem::path CheckpointFolder(const std::filesystem::path& run_dir) {

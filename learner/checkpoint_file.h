@@ -13,6 +13,7 @@
 #include "learner/learner_core.h"
 #include "unthrottle/checkpoint.pb.h"
 #include "unthrottle/config.pb.h"
+#include "unthrottle/messages.pb.h"
 
 namespace unthrottle::learner {
 
@@ -28,6 +29,12 @@ void WriteCheckpointFile(const ckpt::Checkpoint& checkpoint, const std::filesyst
 
 // Throws CheckpointError naming the path when it is missing, unreadable or not a checkpoint.
 ckpt::Checkpoint ReadCheckpointFile(const std::filesystem::path& path);
+
+// The acting policy `checkpoint` holds, as the backend that wrote it publishes it
+// (LearnerBackend::ExportPolicy, the weights actors and the evaluator act with): its "actor."
+// parameters with the prefix dropped, its spaces, version = its updates. Throws
+// std::invalid_argument when it has no actor parameter.
+msg::PolicyWeights ActingPolicy(const ckpt::Checkpoint& checkpoint);
 
 // A run's checkpoints: <run_dir>/checkpoints/learner-<k>.ckpt, k = request indices done.
 std::filesystem::path CheckpointFolder(const std::filesystem::path& run_dir);

@@ -18,6 +18,8 @@ target_link_libraries(unthrottle_env_drive PUBLIC unthrottle_common unthrottle_m
                       Eigen3::Eigen ZLIB::ZLIB)
 
 
-# Top-down pictures of a scenario and an episode (README.md, "Looking at an episode").
+# Top-down pictures of a scenario and an episode (README.md, "Looking at an episode"). A tool
+# on top of the layers: it reads learner checkpoints with the learner's own reader.
 add_executable(unthrottle-drive-render ${CMAKE_CURRENT_SOURCE_DIR}/render/render_main.cc)
-target_link_libraries(unthrottle-drive-render PRIVATE unthrottle_actors CLI11::CLI11)
+target_link_libraries(unthrottle-drive-render PRIVATE unthrottle_actors unthrottle_learner_model
+                      CLI11::CLI11)

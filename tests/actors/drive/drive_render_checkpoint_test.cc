@@ -9,9 +9,9 @@
 #include <vector>
 
 #include "actors/envs/drive/drive_env.h"
-#include "actors/envs/drive/render/checkpoint_weights.h"
 #include "actors/policy/eigen_policy.h"
 #include "learner/backend.h"
+#include "learner/checkpoint_file.h"
 
 namespace unthrottle::drive {
 namespace {
@@ -37,7 +37,7 @@ TEST(DriveRenderCheckpointTest, ActorFromCheckpointFileActsAsTheExportedPolicy) 
     std::ofstream out(path, std::ios::binary);
     ASSERT_TRUE(backend->SaveCheckpoint().SerializeToOstream(&out));
   }
-  actors::EigenPolicy from_file(ActorWeights(ReadLearnerCheckpoint(path.string())));
+  actors::EigenPolicy from_file(learner::ActingPolicy(learner::ReadCheckpointFile(path)));
   actors::EigenPolicy exported(backend->ExportPolicy(/*version=*/0));
   std::filesystem::remove(path);
 
@@ -59,7 +59,7 @@ TEST(DriveRenderCheckpointTest, MissingOrForeignFileIsNamed) {
   EXPECT_THROW(
       {
         try {
-          ReadLearnerCheckpoint("/nonexistent/learner.ckpt");
+          learner::ReadCheckpointFile("/nonexistent/learner.ckpt");
         } catch (const std::runtime_error& e) {
           EXPECT_NE(std::string(e.what()).find("/nonexistent/learner.ckpt"), std::string::npos);
           throw;
@@ -68,7 +68,7 @@ TEST(DriveRenderCheckpointTest, MissingOrForeignFileIsNamed) {
       std::runtime_error);
   ckpt::Checkpoint critics_only;
   critics_only.add_parameters()->set_name("critic1.out.weight");
-  EXPECT_THROW(ActorWeights(critics_only), std::invalid_argument);
+  EXPECT_THROW(learner::ActingPolicy(critics_only), std::invalid_argument);
 }
 
 }  // namespace

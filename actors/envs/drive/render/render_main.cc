@@ -18,15 +18,16 @@
 #include <exception>
 #include <fstream>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "actors/envs/drive/drive_env.h"
 #include "actors/envs/drive/expert/expert_policy.h"
-#include "actors/envs/drive/render/checkpoint_weights.h"
 #include "actors/envs/drive/render/top_down.h"
 #include "actors/envs/drive/route_follower.h"
 #include "actors/policy/eigen_policy.h"
+#include "learner/checkpoint_file.h"
 
 namespace {
 
@@ -154,19 +155,21 @@ int main(int argc, char** argv) {
     std::unique_ptr<drive::ExpertPolicy> expert;
     std::unique_ptr<unthrottle::actors::EigenPolicy> actor;
     if (policy == "expert") expert = std::make_unique<drive::ExpertPolicy>(expert_path);
+    std::optional<unthrottle::msg::PolicyWeights> checkpoint_policy;
     if (policy == "checkpoint") {
-      const auto checkpoint = drive::ReadLearnerCheckpoint(checkpoint_path);
+      const auto checkpoint = unthrottle::learner::ReadCheckpointFile(checkpoint_path);
       if (checkpoint.config().env().name() == "drive") {
         config.mutable_drive()->set_num_others(checkpoint.config().env().drive().num_others());
       }
-      const auto weights = drive::ActorWeights(checkpoint);
-      DriveEnv probe(config);
-      unthrottle::actors::RequireSpaces(weights, probe.spec().obs_dim, probe.spec().act_dim,
-                                        "drive");
-      actor = std::make_unique<unthrottle::actors::EigenPolicy>(weights);
+      checkpoint_policy = unthrottle::learner::ActingPolicy(checkpoint);
     }
     const drive::RouteFollower follower;
     DriveEnv env(config);
+    if (checkpoint_policy) {
+      unthrottle::actors::RequireSpaces(*checkpoint_policy, env.spec().obs_dim, env.spec().act_dim,
+                                        "drive");
+      actor = std::make_unique<unthrottle::actors::EigenPolicy>(*checkpoint_policy);
+    }
     std::ofstream trace;
     if (!trace_path.empty()) {
       trace.open(trace_path);
