@@ -38,19 +38,20 @@ gtest_discover_tests(unthrottle_learner_stats_tests)
 # The learner's side of the evaluator over DDS against the test playing the evaluator.
 add_executable(unthrottle_learner_eval_channel_tests eval_channel_test.cc)
 target_link_libraries(unthrottle_learner_eval_channel_tests PRIVATE unthrottle_learner
-  GTest::gtest_main)
+  unthrottle_wire_test_support GTest::gtest_main)
 gtest_discover_tests(unthrottle_learner_eval_channel_tests DISCOVERY_TIMEOUT 60)
 
 # The learner's side of `control` and its watch on the replay's heartbeat over DDS, against
 # the test playing the other roles.
 add_executable(unthrottle_learner_control_tests control_channel_test.cc replay_watch_test.cc)
 target_link_libraries(unthrottle_learner_control_tests PRIVATE unthrottle_learner
-  GTest::gtest_main)
+  unthrottle_wire_test_support GTest::gtest_main)
 gtest_discover_tests(unthrottle_learner_control_tests DISCOVERY_TIMEOUT 60)
 
 # The learner role over DDS against the test playing its counterparts.
 add_executable(unthrottle_learner_service_tests learner_service_test.cc)
-target_link_libraries(unthrottle_learner_service_tests PRIVATE unthrottle_learner GTest::gtest_main)
+target_link_libraries(unthrottle_learner_service_tests PRIVATE unthrottle_learner
+  unthrottle_wire_test_support GTest::gtest_main)
 gtest_discover_tests(unthrottle_learner_service_tests DISCOVERY_TIMEOUT 60)
 
 include(${CMAKE_CURRENT_SOURCE_DIR}/eigen_tests.cmake)

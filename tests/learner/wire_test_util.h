@@ -3,29 +3,18 @@
 // of their own for each, so that tests of one binary, or binaries run side by side, never
 // meet; and a learner with a peer for the tests of its channels.
 
-#include <unistd.h>
-
-#include <atomic>
 #include <string>
 
 #include "learner/learner_core.h"
 #include "proto/wire/participant.h"
 #include "tests/learner/learner_test_util.h"
+#include "tests/wire/fixtures.h"
 
 namespace unthrottle::learner::testing {
 
-// "<tag>-<pid>-<n>", n counting the calls in this process.
-inline std::string UniqueRunId(const std::string& tag) {
-  static std::atomic<int> counter{0};
-  return tag + "-" + std::to_string(::getpid()) + "-" + std::to_string(counter++);
-}
-
-inline wire::ParticipantOptions Options(const std::string& run_id, const std::string& sender) {
-  wire::ParticipantOptions options;
-  options.run_id = run_id;
-  options.sender = sender;
-  return options;
-}
+// A run id of its own for each test and options on the loopback profile: the wire tests'.
+using wire::testing::Options;
+using wire::testing::UniqueRunId;
 
 // The learner's participant and a peer role's, of a run of their own, and the learner's core
 // with updates still to do (SmallTrainingRun: the replay is needed).
