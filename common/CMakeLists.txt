@@ -15,7 +15,8 @@ add_library(unthrottle_common STATIC
   run_participant.cc
   run_protocol.cc
   seeding.cc
-  this_binary.cc)
+  this_binary.cc
+  time_text.cc)
 target_link_libraries(unthrottle_common PUBLIC unthrottle_messages unthrottle_wire spdlog::spdlog)
 
 # The shared body of the role executables' mains.

@@ -8,7 +8,6 @@
 #include <Eigen/Core>
 #include <atomic>
 #include <chrono>
-#include <ctime>
 #include <fstream>
 #include <iomanip>
 #include <sstream>
@@ -16,6 +15,7 @@
 #include "actors/actor_state_file.h"
 #include "actors/env.h"
 #include "common/run_config.h"
+#include "common/time_text.h"
 #include "deploy/curve_file.h"
 #include "git_commit.h"  // generated: deploy/git_commit.cmake
 #include "learner/checkpoint_file.h"
@@ -23,15 +23,6 @@
 
 namespace unthrottle::deploy {
 namespace {
-
-std::string Timestamp(const char* format) {
-  const std::time_t now = std::time(nullptr);
-  std::tm local{};
-  localtime_r(&now, &local);
-  char text[64];
-  std::strftime(text, sizeof(text), format, &local);
-  return text;
-}
 
 void WriteFile(const std::filesystem::path& path, const std::string& content) {
   std::ofstream out(path);
@@ -44,7 +35,7 @@ void WriteFile(const std::filesystem::path& path, const std::string& content) {
 std::string NewRunId(const config::RunConfig& config) {
   static std::atomic<int> counter{0};
   std::ostringstream id;
-  id << config.env().name() << "-s" << config.seed() << "-" << Timestamp("%Y%m%d-%H%M%S") << "-"
+  id << config.env().name() << "-s" << config.seed() << "-" << LocalTimeText("%Y%m%d-%H%M%S") << "-"
      << getpid() << "-" << counter++;
   return id.str();
 }
@@ -98,7 +89,7 @@ void PrepareRunFolder(const config::RunConfig& resolved, const std::filesystem::
        << "seed: " << resolved.seed() << "\n"
        << "mode: " << resolved.mode() << "\n"
        << "host: " << host << "\n"
-       << "started: " << Timestamp("%Y-%m-%dT%H:%M:%S%z") << "\n";
+       << "started: " << LocalTimeText("%Y-%m-%dT%H:%M:%S%z") << "\n";
   if (!learner_threads.empty()) info << "learner_threads: " << learner_threads << "\n";
   info << VersionReport();
   WriteFile(run_dir / "run_info.txt", info.str());
@@ -187,7 +178,7 @@ constexpr char kLaunchWallKey[] = "launch_wall_s: ";
 }  // namespace
 
 void NoteResume(const std::filesystem::path& run_dir) {
-  AppendRunInfo(run_dir, "resumed: " + Timestamp("%Y-%m-%dT%H:%M:%S%z"));
+  AppendRunInfo(run_dir, "resumed: " + LocalTimeText("%Y-%m-%dT%H:%M:%S%z"));
 }
 
 void NoteLaunchEnd(const std::filesystem::path& run_dir, double wall_s, const std::string& how) {
@@ -200,7 +191,8 @@ double RecordedWallSeconds(const std::filesystem::path& run_dir) {
   std::ifstream in(run_dir / "run_info.txt");
   double total = 0;
   for (std::string line; std::getline(in, line);)
-    if (line.rfind(kLaunchWallKey, 0) == 0) total += std::stod(line.substr(sizeof(kLaunchWallKey) - 1));
+    if (line.rfind(kLaunchWallKey, 0) == 0)
+      total += std::stod(line.substr(sizeof(kLaunchWallKey) - 1));
   return total;
 }
 

@@ -4,7 +4,6 @@
 
 #include <algorithm>
 #include <chrono>
-#include <ctime>
 #include <fstream>
 #include <iomanip>
 #include <iostream>
@@ -12,6 +11,7 @@
 
 #include "common/run_config.h"
 #include "common/seconds.h"
+#include "common/time_text.h"
 #include "deploy/curve_file.h"
 #include "deploy/sweep.h"
 #include "tools/study/arms.h"
@@ -22,24 +22,10 @@
 namespace unthrottle::tools {
 
 std::string DefaultStudyDir(const std::string& name) {
-  const std::time_t now = std::time(nullptr);
-  std::tm local{};
-  localtime_r(&now, &local);
-  char stamp[32];
-  std::strftime(stamp, sizeof(stamp), "%Y%m%d-%H%M%S", &local);
-  return "studies/" + name + "-" + stamp;
+  return "studies/" + name + "-" + LocalTimeText("%Y%m%d-%H%M%S");
 }
 
 namespace {
-
-std::string UtcNow() {
-  const std::time_t now = std::time(nullptr);
-  std::tm utc{};
-  gmtime_r(&now, &utc);
-  char stamp[32];
-  std::strftime(stamp, sizeof(stamp), "%Y-%m-%dT%H:%M:%SZ", &utc);
-  return stamp;
-}
 
 // Appends this invocation to the study folder's record and sums the record.
 void RecordInvocation(const std::filesystem::path& study_dir, const std::string& started,
@@ -77,7 +63,7 @@ std::vector<deploy::SweepResult> RunStudySweep(const std::vector<deploy::SweepRu
   sweep.jobs = jobs;
   sweep.progress = &std::cout;
   sweep.interrupt = &interrupt;
-  const std::string started_utc = UtcNow();
+  const std::string started_utc = UtcTimeText("%Y-%m-%dT%H:%M:%SZ");
   const auto started = std::chrono::steady_clock::now();
   std::vector<deploy::SweepResult> results = deploy::RunSweep(runs, sweep);
   wall = StudyWallTime{};
