@@ -267,11 +267,13 @@ TEST_F(MultiHost, ActorHostCutOffForFiveSecondsLosesNothingAndStoresNothingTwice
 TEST_F(MultiHost, ActorHostBackAfterItsActorWasDeclaredLostRejoinsAndStoresNothingTwice) {
   TempDir dir("multihost-link-back");
   // Long enough a run (about 45 s on the 2-core VM) that actor 1 is back well before its end:
-  // a STOP published while it is cut off never reaches it (it would end 60 s later, taking
-  // the replay for lost).
+  // a STOP published while it is cut off, or before it has matched the control topic again,
+  // never reaches it (it would end 60 s later, taking the replay for lost). 100,000 steps took
+  // about 45 s once; with the faster update and pipeline they took 18-25 s, ending the run
+  // about 4 s after the link came back, before actor 1 heard the STOP.
   const AcrossHosts outcome =
       RunWithHostBCutOff(dir.path() / "run", seconds(4), std::optional<seconds>(seconds(14)),
-                         nullptr, /*steps=*/100000);
+                         nullptr, /*steps=*/250000);
   // Declared lost after 10 s, back after 14: it heard the STOP, so it was in the run again,
   // and the checks above found every step stored once (what it took beyond its cut-back
   // credit was refused and taken again from where the replay stood).
